@@ -1,0 +1,95 @@
+"""Actor and critic networks for DDPG / TD3 (paper section 3.4).
+
+The paper's Figure 1 (layer sizes) is not in the text; section 4.2 uses 3 hidden layers of 64 and
+section 4.4 uses 128 units per layer, so the sizes are arguments, not constants here.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Sequence, Tuple
+
+import flax.linen as nn
+import jax
+import jax.numpy as jnp
+
+# DDPG paper (Lillicrap et al. 2016, section 7): final-layer weights and biases ~ U(-3e-3, 3e-3).
+FINAL_LAYER_INIT_SCALE = 3e-3
+
+
+def symmetric_uniform(scale: float) -> Callable[..., jax.Array]:
+    """Initializer drawing from U(-scale, scale) (flax's `uniform` is one-sided [0, scale))."""
+
+    def init(key: jax.Array, shape: Sequence[int], dtype: Any = jnp.float32) -> jax.Array:
+        return jax.random.uniform(key, shape, dtype, minval=-scale, maxval=scale)
+
+    return init
+
+
+def _relu_mlp_trunk(x: jax.Array, hidden_sizes: Sequence[int]) -> jax.Array:
+    """Hidden Dense+relu layers named hidden_0, hidden_1, ... (names are relied on by tests)."""
+    for i, size in enumerate(hidden_sizes):
+        x = nn.relu(nn.Dense(size, name=f"hidden_{i}")(x))
+    return x
+
+
+class Actor(nn.Module):
+    """Deterministic policy mu(s): relu MLP with tanh output in [-1, 1] (paper section 3.4)."""
+
+    hidden_sizes: Sequence[int]
+    action_dim: int
+
+    @nn.compact
+    def __call__(self, obs: jax.Array) -> jax.Array:
+        x = _relu_mlp_trunk(obs, self.hidden_sizes)
+        # Small final layer keeps the pre-tanh output near 0 at init: the first actions are
+        # near the centre of the range (tanh unsaturated, so its gradient is not vanishing) and
+        # the early dQ/da gradients are not swamped by a large random policy.
+        x = nn.Dense(
+            self.action_dim,
+            kernel_init=symmetric_uniform(FINAL_LAYER_INIT_SCALE),
+            bias_init=symmetric_uniform(FINAL_LAYER_INIT_SCALE),
+            name="output",
+        )(x)
+        return jnp.tanh(x)
+
+
+class Critic(nn.Module):
+    """Action-value Q(s, a): relu MLP on concat(obs, action), returns shape [...] (no last axis)."""
+
+    hidden_sizes: Sequence[int]
+
+    @nn.compact
+    def __call__(self, obs: jax.Array, action: jax.Array) -> jax.Array:
+        # Action enters at the input (TD3 habit); the DDPG paper's "insert at layer 2" variant
+        # matters little for 3-d actions and keeps both critics identical in shape.
+        x = _relu_mlp_trunk(jnp.concatenate([obs, action], axis=-1), self.hidden_sizes)
+        # Small final layer: initial Q ~ 0, so early bootstrapped targets y are ~ r, not noise.
+        q = nn.Dense(
+            1,
+            kernel_init=symmetric_uniform(FINAL_LAYER_INIT_SCALE),
+            bias_init=symmetric_uniform(FINAL_LAYER_INIT_SCALE),
+            name="output",
+        )(x)
+        return jnp.squeeze(q, axis=-1)
+
+
+class TwinCritic(nn.Module):
+    """Two independent critics (TD3's clipped double Q); returns (q1, q2), each shape [...]."""
+
+    hidden_sizes: Sequence[int]
+
+    @nn.compact
+    def __call__(self, obs: jax.Array, action: jax.Array) -> Tuple[jax.Array, jax.Array]:
+        # Two submodules (not nn.vmap) so the params read plainly as critic_0 / critic_1.
+        q1 = Critic(self.hidden_sizes, name="critic_0")(obs, action)
+        q2 = Critic(self.hidden_sizes, name="critic_1")(obs, action)
+        return q1, q2
+
+
+def actor_from_params(actor_params: Any) -> Actor:
+    """Rebuild the Actor module whose layer sizes match `actor_params` (shapes are static)."""
+    layers = actor_params["params"]
+    num_hidden = sum(1 for name in layers if name.startswith("hidden_"))
+    hidden_sizes = tuple(int(layers[f"hidden_{i}"]["kernel"].shape[-1]) for i in range(num_hidden))
+    action_dim = int(layers["output"]["kernel"].shape[-1])
+    return Actor(hidden_sizes=hidden_sizes, action_dim=action_dim)

@@ -1,0 +1,278 @@
+"""QuadNavEnv: the paper's battery-constrained navigation task as a pure brax `Env`.
+
+One `step` is one control step (0.25 s by default): the action (eq. 2, tanh-scaled to the per-axis
+velocity limit) is held while the cascaded velocity controller and the physics run their
+substeps; then the battery (eq. 3), the reward (eq. 4) and the terminations are computed once.
+
+Everything that must re-randomise per episode (goal, battery, vehicle noise, the key of the next
+reset) lives in `State.pipeline_state`, a `QuadState`, never in `State.info`: brax's
+AutoResetWrapper never resets `info`. `quadnav_jax.envs.AutoResetWrapper` re-draws a fresh
+episode from that key on every reset.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from brax.envs.base import Env, State
+from flax import struct
+
+from quadnav_jax.config import EnvConfig
+from quadnav_jax.control.velocity_controller import VelocityController
+from quadnav_jax.envs.battery import battery_drain
+from quadnav_jax.envs.reward import navigation_reward
+from quadnav_jax.physics import make_physics
+from quadnav_jax.physics.base import VehicleParams
+from quadnav_jax.physics.rotations import euler_to_quat, tilt_angle
+
+# Termination reasons, as stored in metrics["termination"] (0 while the episode runs).
+RUNNING, SUCCESS, CRASH, UNSTABLE, BATTERY_EMPTY, OUT_OF_BOUNDS, TIME_LIMIT, INVALID_ACTION = range(8)
+TERMINATION_NAMES = (
+    "running", "success", "crash", "unstable", "battery_empty", "out_of_bounds", "time_limit",
+    "invalid_action",
+)
+# A foot below rest height + this margin counts as touching the ground.
+GROUND_CONTACT_MARGIN = 0.03
+
+
+@struct.dataclass
+class QuadState:
+    """The whole per-episode state: physics, battery, goal, vehicle noise and bookkeeping."""
+
+    physics: object  # the backend's state (mjx.Data or the rigid backend's state)
+    controller_integral: jnp.ndarray  # [3] velocity-error integrator of the low-level loop
+    battery: jnp.ndarray  # remaining battery
+    battery_used: jnp.ndarray  # sum of eq. 3 drains so far (measured even when not observed)
+    goal: jnp.ndarray  # [3]
+    vehicle: VehicleParams  # per-episode model noise
+    distance: jnp.ndarray  # distance to goal after the last step (for eq. 4's progress term)
+    taken_off: jnp.ndarray  # bool: has risen above arena_z_min once
+    steps: jnp.ndarray  # control steps taken in this episode
+    rng: jnp.ndarray  # key of the next reset
+
+
+class QuadNavEnv(Env):
+    """Quadcopter goal navigation with a battery (PAPER.md); brax `Env` API, pure and jittable."""
+
+    def __init__(self, config: EnvConfig | None = None):
+        self.config = config = config or EnvConfig()
+        self.physics = make_physics(config.physics, config.model_path)
+        self.spec = self.physics.spec
+        self.controller = VelocityController(self.spec, config.controller)
+        substeps = config.control_period / self.spec.timestep
+        if abs(substeps - round(substeps)) > 1e-6 or round(substeps) < 1:
+            raise ValueError(
+                f"control_period={config.control_period} must be a whole multiple of the model "
+                f"timestep {self.spec.timestep}"
+            )
+        self.substeps = int(round(substeps))
+        self.velocity_limit = jnp.asarray(config.velocity_limit)
+        self._goals = jnp.asarray(config.goals)
+        self._start_height = self.spec.rest_height
+
+    # --- brax Env API -------------------------------------------------------------------------
+    @property
+    def observation_size(self) -> int:
+        """7 (eq. 1) or 6 without the battery."""
+        return self.config.observation_size
+
+    @property
+    def action_size(self) -> int:
+        """Commanded [Vx, Vy, Vz] (eq. 2)."""
+        return 3
+
+    @property
+    def backend(self) -> str:
+        """Name of the physics backend."""
+        return self.config.physics
+
+    def observation_scale(self) -> jnp.ndarray:
+        """A fixed per-feature scale (arena size, capacity) learners may divide observations by."""
+        cfg = self.config
+        w, h = cfg.arena_half_width, cfg.arena_z_max
+        scale = [w, w, h, w, w, h] + ([cfg.battery_capacity] if cfg.observe_battery else [])
+        return jnp.asarray(scale)
+
+    def sample_goal(self, key: jax.Array) -> jnp.ndarray:
+        """One goal per episode: uniform over the goal set, or uniform in the goal region."""
+        cfg = self.config
+        if cfg.goal_sampling == "fixed":
+            return self._goals[jax.random.randint(key, (), 0, self._goals.shape[0])]
+        low, high = jnp.asarray(cfg.goal_region_low), jnp.asarray(cfg.goal_region_high)
+        return jax.random.uniform(key, (3,), minval=low, maxval=high)
+
+    def reset(self, rng: jax.Array) -> State:
+        """A fresh episode: vehicle on the ground near `start`, slightly tilted, random goal."""
+        cfg = self.config
+        keys = jax.random.split(rng, 8)
+        goal = self.sample_goal(keys[0])
+        xy = jnp.asarray(cfg.start[:2]) + cfg.init_position_noise * jax.random.normal(keys[1], (2,))
+        roll_pitch = cfg.init_tilt_noise * jax.random.normal(keys[2], (2,))
+        yaw = cfg.init_yaw_noise * jax.random.normal(keys[3], ())
+        quat = euler_to_quat(roll_pitch[0], roll_pitch[1], yaw)
+        # Lift a tilted vehicle so that no foot starts inside the floor; it settles on take-off.
+        lift = 0.2 * jnp.sin(jnp.max(jnp.abs(roll_pitch)))
+        position = jnp.concatenate([xy, jnp.array([self._start_height]) + lift])
+        omega = cfg.init_angular_velocity_noise * jax.random.normal(keys[4], (3,))
+        vehicle = VehicleParams(
+            mass_scale=jax.random.uniform(
+                keys[5], (), minval=1 - cfg.mass_noise, maxval=1 + cfg.mass_noise),
+            thrust_scale=jax.random.uniform(
+                keys[6], (), minval=1 - cfg.thrust_noise, maxval=1 + cfg.thrust_noise),
+        )
+        physics = self.physics.init_state(position, quat, omega)
+        distance = jnp.linalg.norm(goal - position)
+        quad = QuadState(
+            physics=physics,
+            controller_integral=self.controller.init_state(),
+            battery=jnp.asarray(cfg.battery_capacity, jnp.float32),
+            battery_used=jnp.zeros((), jnp.float32),
+            goal=goal,
+            vehicle=vehicle,
+            distance=distance,
+            taken_off=jnp.zeros((), bool),
+            steps=jnp.zeros((), jnp.int32),
+            rng=keys[7],
+        )
+        zero = jnp.zeros(())
+        metrics = self._metrics(quad, termination=jnp.zeros((), jnp.int32), drain=zero,
+                                commanded=jnp.zeros(3), measured=jnp.zeros(3))
+        return State(
+            pipeline_state=quad,
+            obs=self.observation(quad),
+            reward=zero,
+            done=zero,
+            metrics=metrics,
+            info={"truncation": zero},
+        )
+
+    def step(self, state: State, action: jax.Array) -> State:
+        """One control step: hold the velocity command over the substeps, then eq. 3, eq. 4."""
+        if action.shape[-1:] != (3,):
+            raise ValueError(f"action must have shape [..., 3] ([Vx, Vy, Vz]); got {action.shape}")
+        cfg = self.config
+        quad: QuadState = state.pipeline_state
+        # A NaN/inf action ends the episode as a crash; the vehicle is given a zero command so that
+        # nothing non-finite enters the physics state of this (or, under vmap, any other) episode.
+        valid_action = jnp.all(jnp.isfinite(action))
+        command = jnp.where(valid_action, jnp.clip(action, -1.0, 1.0), 0.0) * self.velocity_limit
+
+        physics, integral, mean_abs_velocity, min_height, max_tilt = self._fly(quad, command)
+        kinematics = self.physics.kinematics(physics)
+        finite = jnp.all(jnp.isfinite(kinematics.position)) & jnp.all(jnp.isfinite(kinematics.velocity))
+        # A diverged simulation is a crash; keep the last finite state so obs stay finite.
+        physics = jax.tree_util.tree_map(
+            lambda new, old: jnp.where(finite, new, old), physics, quad.physics)
+        integral = jnp.where(finite, integral, quad.controller_integral)
+        kinematics = self.physics.kinematics(physics)
+        position = kinematics.position
+
+        velocity_for_battery = mean_abs_velocity if cfg.battery_velocity == "measured" else command
+        drain = battery_drain(velocity_for_battery, cfg.battery_exponent)  # eq. 3
+        battery = quad.battery - drain
+        distance = jnp.linalg.norm(quad.goal - position)
+
+        w = cfg.arena_half_width
+        success = distance < cfg.goal_radius
+        ground_crash = quad.taken_off & (min_height < self._start_height + GROUND_CONTACT_MARGIN)
+        unstable = max_tilt > cfg.tilt_limit
+        battery_empty = (battery <= 0) & cfg.battery_terminal
+        out_of_bounds = ((jnp.abs(position[0]) > w) | (jnp.abs(position[1]) > w)
+                         | (position[2] > cfg.arena_z_max)
+                         | (quad.taken_off & (position[2] < cfg.arena_z_min)))
+        steps = quad.steps + 1
+        time_limit = steps >= cfg.max_episode_steps
+        invalid = ~valid_action | ~finite
+        # One reason per episode end, in priority order (a crash beats a success in the same step).
+        termination = jnp.select(
+            [invalid, ground_crash, unstable, success, battery_empty, out_of_bounds, time_limit],
+            [INVALID_ACTION, CRASH, UNSTABLE, SUCCESS, BATTERY_EMPTY, OUT_OF_BOUNDS, TIME_LIMIT],
+            RUNNING,
+        ).astype(jnp.int32)
+        reached = termination == SUCCESS
+        crashed_or_empty = jnp.isin(termination, jnp.array([CRASH, UNSTABLE, BATTERY_EMPTY, INVALID_ACTION]))
+        left_arena = termination == OUT_OF_BOUNDS
+        reward = navigation_reward(  # eq. 4
+            quad.distance, distance, drain, reached, crashed_or_empty, left_arena,
+            progress_weight=cfg.progress_weight, battery_divisor=cfg.battery_reward_divisor,
+            battery_in_reward=cfg.battery_in_reward, goal_reward=cfg.goal_reward,
+            crash_penalty=cfg.crash_penalty, out_of_bounds_penalty=cfg.out_of_bounds_penalty,
+        )
+        reward = jnp.where(invalid, -cfg.crash_penalty, reward)
+        truncation = (termination == TIME_LIMIT).astype(jnp.float32)
+        done = (termination != RUNNING).astype(jnp.float32)
+
+        quad = quad.replace(
+            physics=physics,
+            controller_integral=integral,
+            battery=battery,
+            battery_used=quad.battery_used + drain,
+            distance=distance,
+            taken_off=quad.taken_off | (position[2] > cfg.arena_z_min),
+            steps=steps,
+        )
+        metrics = self._metrics(quad, termination, drain, command, mean_abs_velocity,
+                                velocity=kinematics.velocity)
+        info = {**state.info, "truncation": truncation}
+        return state.replace(
+            pipeline_state=quad, obs=self.observation(quad), reward=reward.astype(jnp.float32),
+            done=done, metrics=metrics, info=info,
+        )
+
+    # --- pieces -------------------------------------------------------------------------------
+    def observation(self, quad: QuadState) -> jnp.ndarray:
+        """Eq. 1: [x, y, z, goal_x, goal_y, goal_z, battery_level] (no battery when unobserved)."""
+        position = self.physics.kinematics(quad.physics).position
+        parts = [position, quad.goal]
+        if self.config.observe_battery:
+            parts.append(quad.battery[None])
+        return jnp.concatenate(parts).astype(jnp.float32)
+
+    def _fly(self, quad: QuadState, command: jnp.ndarray):
+        """Run the controller and physics for the substeps of one control step."""
+        vehicle = quad.vehicle
+
+        def substep(carry, _):
+            physics, integral, abs_velocity_sum, min_height, max_tilt = carry
+            kinematics = self.physics.kinematics(physics)
+            thrusts, integral = self.controller(kinematics, command, integral)
+            physics = self.physics.step(physics, thrusts * vehicle.thrust_scale, vehicle)
+            kinematics = self.physics.kinematics(physics)
+            carry = (
+                physics,
+                integral,
+                abs_velocity_sum + jnp.abs(kinematics.velocity),
+                jnp.minimum(min_height, kinematics.position[2]),
+                jnp.maximum(max_tilt, tilt_angle(kinematics.quat)),
+            )
+            return carry, None
+
+        init = (quad.physics, quad.controller_integral, jnp.zeros(3), jnp.asarray(jnp.inf),
+                jnp.zeros(()))
+        (physics, integral, abs_velocity_sum, min_height, max_tilt), _ = jax.lax.scan(
+            substep, init, None, length=self.substeps)
+        return physics, integral, abs_velocity_sum / self.substeps, min_height, max_tilt
+
+    def _metrics(self, quad: QuadState, termination, drain, commanded, measured, velocity=None):
+        """Per-step quantities the evaluator and the training logs read."""
+        kinematics = self.physics.kinematics(quad.physics)
+        return {
+            "termination": termination,
+            "success": (termination == SUCCESS).astype(jnp.float32),
+            "battery": quad.battery,
+            "battery_used": quad.battery_used,
+            "battery_drain": jnp.asarray(drain, jnp.float32),
+            "distance": quad.distance,
+            "position": kinematics.position,
+            "velocity": kinematics.velocity if velocity is None else velocity,
+            "commanded_velocity": jnp.asarray(commanded, jnp.float32),
+            "mean_abs_velocity": jnp.asarray(measured, jnp.float32),
+        }
+
+
+def termination_counts(terminations: np.ndarray) -> dict[str, int]:
+    """Count episode ends by reason name (ignores 'running')."""
+    terminations = np.asarray(terminations)
+    return {name: int(np.sum(terminations == code))
+            for code, name in enumerate(TERMINATION_NAMES) if code != RUNNING}

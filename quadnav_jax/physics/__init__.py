@@ -1,0 +1,31 @@
+"""Physics backends behind one seam; `make_physics(name)` picks one."""
+
+from quadnav_jax.physics.base import Kinematics, PhysicsBackend, VehicleParams
+from quadnav_jax.physics.model import QuadrotorSpec, load_mj_model, quadrotor_spec
+
+PHYSICS_BACKENDS = ("mjx", "rigid")
+
+
+def make_physics(name: str = "mjx", model_path: str | None = None) -> PhysicsBackend:
+    """Build the physics backend called `name` from the MJCF at `model_path`."""
+    if name == "mjx":
+        from quadnav_jax.physics.mjx_backend import MjxPhysics
+
+        return MjxPhysics(model_path)
+    if name == "rigid":
+        from quadnav_jax.physics.rigid_backend import RigidPhysics
+
+        return RigidPhysics(model_path)
+    raise ValueError(f"unknown physics backend {name!r}; valid choices: {list(PHYSICS_BACKENDS)}")
+
+
+__all__ = [
+    "Kinematics",
+    "PHYSICS_BACKENDS",
+    "PhysicsBackend",
+    "QuadrotorSpec",
+    "VehicleParams",
+    "load_mj_model",
+    "make_physics",
+    "quadrotor_spec",
+]

@@ -1,0 +1,52 @@
+"""MuJoCo MJX physics: the reference backend, with real contact against the floor plane."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from mujoco import mjx
+
+from quadnav_jax.physics.base import Kinematics, VehicleParams
+from quadnav_jax.physics.model import load_mj_model, quadrotor_spec
+
+
+class MjxPhysics:
+    """Wraps `mjx.step`; the MJCF is parsed and put on the device once, at construction."""
+
+    def __init__(self, model_path: str | None = None):
+        self.mj_model = load_mj_model(model_path)
+        self.spec = quadrotor_spec(model_path)
+        self.mjx_model = mjx.put_model(self.mj_model)
+        # One step of a blank state fixes every leaf's dtype and weak type, so that a state made by
+        # init_state and a state returned by step trace to the same jitted signature (no retrace).
+        self._template = jax.jit(lambda d: mjx.step(self.mjx_model, d))(mjx.make_data(self.mjx_model))
+
+    def init_state(
+        self, position: jnp.ndarray, quat: jnp.ndarray, angular_velocity: jnp.ndarray
+    ) -> mjx.Data:
+        """An MJX state at `position`, attitude `quat`, body rates `angular_velocity`, no speed."""
+        template = jax.tree_util.tree_map(jnp.zeros_like, self._template)
+        qpos = jnp.concatenate([position, quat]).astype(template.qpos.dtype)
+        qvel = jnp.concatenate([jnp.zeros(3), angular_velocity]).astype(template.qvel.dtype)
+        return template.replace(qpos=qpos, qvel=qvel)
+
+    def _vehicle_model(self, vehicle: VehicleParams) -> mjx.Model:
+        body = self.spec.body_id
+        model = self.mjx_model
+        return model.replace(
+            body_mass=model.body_mass.at[body].multiply(vehicle.mass_scale),
+            body_inertia=model.body_inertia.at[body].multiply(vehicle.mass_scale),
+        )
+
+    def step(self, state: mjx.Data, motor_thrusts: jnp.ndarray, vehicle: VehicleParams) -> mjx.Data:
+        """One `mjx.step` with the rotor thrusts as actuator controls."""
+        return mjx.step(self._vehicle_model(vehicle), state.replace(ctrl=motor_thrusts))
+
+    def kinematics(self, state: mjx.Data) -> Kinematics:
+        """Free-joint qpos/qvel: MuJoCo gives linear velocity in world and angular in body frame."""
+        return Kinematics(
+            position=state.qpos[0:3],
+            quat=state.qpos[3:7],
+            velocity=state.qvel[0:3],
+            angular_velocity=state.qvel[3:6],
+        )

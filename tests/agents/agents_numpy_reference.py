@@ -1,0 +1,36 @@
+"""Independent float64 numpy forward passes of the agents' networks (for reference checks)."""
+
+from __future__ import annotations
+
+from typing import Any, Dict
+
+import numpy as np
+
+
+def dense_stack(layers: Dict[str, Any], x: np.ndarray) -> np.ndarray:
+    """relu(hidden_0) ... relu(hidden_k) then linear output, from a flax params dict."""
+    x = np.asarray(x, np.float64)
+    i = 0
+    while f"hidden_{i}" in layers:
+        layer = layers[f"hidden_{i}"]
+        x = np.maximum(x @ np.asarray(layer["kernel"], np.float64) + np.asarray(layer["bias"], np.float64), 0.0)
+        i += 1
+    out = layers["output"]
+    return x @ np.asarray(out["kernel"], np.float64) + np.asarray(out["bias"], np.float64)
+
+
+def actor_np(actor_params: Any, obs: np.ndarray) -> np.ndarray:
+    """tanh policy output."""
+    return np.tanh(dense_stack(actor_params["params"], obs))
+
+
+def critic_np(critic_layers: Dict[str, Any], obs: np.ndarray, action: np.ndarray) -> np.ndarray:
+    """Q(s, a) from one critic's layer dict, shape [B]."""
+    return dense_stack(critic_layers, np.concatenate([obs, action], axis=-1))[..., 0]
+
+
+def randomize_like(tree: Any, rng: np.random.Generator, scale: float) -> Any:
+    """Same nested-dict structure with N(0, scale^2) float32 leaves."""
+    if isinstance(tree, dict) or hasattr(tree, "items"):
+        return {k: randomize_like(v, rng, scale) for k, v in tree.items()}
+    return (scale * rng.standard_normal(np.shape(tree))).astype(np.float32)
