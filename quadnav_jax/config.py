@@ -197,3 +197,185 @@ class EnvConfig:
 def replace(config: Any, **changes: Any) -> Any:
     """A copy of a frozen config with `changes` applied (and validated again)."""
     return dataclasses.replace(config, **changes)
+
+
+ALGO_CHOICES = ("td3", "ddpg")
+EXPLORATION_CHOICES = ("ou", "gaussian")
+
+
+@dataclasses.dataclass(frozen=True)
+class AgentConfig:
+    """Learner hyperparameters; defaults are Table 1 of the paper where it gives one."""
+
+    algo: str = "td3"
+    """'ddpg' (Algorithm 1) or 'td3' (clipped double Q, target smoothing, delayed actor)."""
+    actor_hidden_sizes: tuple[int, ...] = (256, 256)
+    """Actor MLP widths (the paper: 3 x 64 in sec. 4.2, 128 everywhere in sec. 4.4)."""
+    critic_hidden_sizes: tuple[int, ...] = (256, 256)
+    """Critic MLP widths."""
+    actor_lr: float = 1e-4
+    """Table 1."""
+    critic_lr: float = 1e-3
+    """Table 1."""
+    tau: float = 0.125
+    """Table 1: soft target update rate."""
+    gamma: float = 0.98
+    """Table 1: discount."""
+    policy_noise: float = 0.2
+    """TD3 target policy smoothing std (normalised actions)."""
+    noise_clip: float = 0.5
+    """TD3 target smoothing clip."""
+    policy_delay: int = 2
+    """TD3: critic updates per actor and target update."""
+    max_grad_norm: float = 0.0
+    """Global-norm gradient clipping; 0 disables it."""
+    exploration: str = "ou"
+    """'ou' (the paper's Ornstein-Uhlenbeck noise) or 'gaussian' (TD3's default)."""
+    ou_theta: float = 0.6
+    """OU mean reversion (the text's 'decay rate')."""
+    ou_sigma: float = 0.3
+    """OU volatility (the text's 'rho')."""
+    ou_mu: float = 0.0
+    """OU mean (the text's 'sigma = 0')."""
+    gaussian_std: float = 0.1
+    """Std of Gaussian exploration noise (normalised actions)."""
+    epsilon_start: float = 1.0
+    """Scale of the exploration noise at step 0 (section 3.4)."""
+    epsilon_decay: float = 1e-5
+    """Linear fall of the noise scale per vectorised env step (each env sees the paper's schedule)."""
+    epsilon_min: float = 0.0
+    """Floor of the noise scale."""
+
+    def __post_init__(self) -> None:
+        _choice("agent.algo", self.algo, ALGO_CHOICES)
+        _choice("agent.exploration", self.exploration, EXPLORATION_CHOICES)
+        for name in ("actor_lr", "critic_lr", "tau", "gamma"):
+            _positive(f"agent.{name}", getattr(self, name))
+        if self.tau > 1 or self.gamma >= 1:
+            raise ConfigError(f"agent.tau={self.tau} must be <= 1 and agent.gamma={self.gamma} < 1")
+        for name in ("actor_hidden_sizes", "critic_hidden_sizes"):
+            sizes = tuple(int(v) for v in getattr(self, name))
+            if not sizes or min(sizes) <= 0:
+                raise ConfigError(f"agent.{name}={getattr(self, name)!r} must be positive widths")
+            object.__setattr__(self, name, sizes)
+        if not isinstance(self.policy_delay, int) or self.policy_delay < 1:
+            raise ConfigError(f"agent.policy_delay={self.policy_delay!r} must be an int >= 1")
+
+
+@dataclasses.dataclass(frozen=True)
+class RunConfig:
+    """One training or evaluation run: experiment, env, agent, and the loop's sizes and budgets."""
+
+    name: str = "goalA"
+    """Experiment name (set by the file experiments/experiment/<name>.yaml)."""
+    seed: int = 0
+    """Seed of the whole run (env resets, networks, noise, replay sampling)."""
+    num_seeds: int = 1
+    """Seeds trained at once with jax.vmap (seed, seed+1, ...)."""
+    run_dir: str = ""
+    """Output folder; empty means runs/<name>-<algo>-s<seed>."""
+    resume: bool = False
+    """Continue from the latest checkpoint in run_dir."""
+    num_envs: int = 64
+    """Parallel envs during training."""
+    env_steps_per_iteration: int = 4
+    """Control steps each env takes per jitted training iteration."""
+    updates_per_iteration: int = 64
+    """Gradient updates per training iteration."""
+    batch_size: int = 256
+    """Replay minibatch size (Table 1: 32)."""
+    buffer_size: int = 200_000
+    """Replay capacity in transitions (Table 1: 5000)."""
+    learning_starts: int = 2_000
+    """Transitions collected before the first update."""
+    total_env_steps: int = 200_000
+    """Training budget in transitions (all envs); 0 means use total_episodes."""
+    total_episodes: int = 0
+    """Alternative budget: stop after this many finished episodes (paper: 2500)."""
+    eval_every_episodes: int = 400
+    """Freeze and evaluate the policy every this many finished training episodes (paper: 50)."""
+    eval_episodes: int = 20
+    """Episodes per periodic evaluation (paper: 10)."""
+    final_eval_episodes: int = 100
+    """Episodes of the final evaluation of the best model (paper: 100)."""
+    eval_seed: int = 12345
+    """Seed of the evaluation episodes (identical for every controller)."""
+    target_success: float = 1.0
+    """Stop early once a periodic evaluation reaches this success rate (1.0: never before budget)."""
+    her_relabel_prob: float = 0.0
+    """Probability of HER 'future' relabelling of a sampled transition; 0 disables HER."""
+    checkpoint_every_iterations: int = 200
+    """Save the latest checkpoint this often (and on Ctrl-C / SIGTERM)."""
+    progress_bar: bool = True
+    """Show a tqdm bar with episodes, success rate and env steps/s."""
+    controllers: tuple[str, ...] = ("pid1", "pid2", "straight_line")
+    """evaluate: controllers to compare on identical episodes."""
+    agent_run: str = ""
+    """evaluate: run directory of a trained agent (controller 'agent')."""
+    nobattery_run: str = ""
+    """evaluate: run directory of a trained no-battery agent (controller 'nobattery')."""
+    out: str = ""
+    """evaluate: output folder for eval.json, trajectories.npz and plots."""
+    env: EnvConfig = dataclasses.field(default_factory=EnvConfig)
+    """The task."""
+    agent: AgentConfig = dataclasses.field(default_factory=AgentConfig)
+    """The learner."""
+
+    def __post_init__(self) -> None:
+        for name in ("num_envs", "env_steps_per_iteration", "batch_size", "buffer_size",
+                     "eval_episodes", "final_eval_episodes", "num_seeds",
+                     "checkpoint_every_iterations", "eval_every_episodes"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value <= 0:
+                raise ConfigError(f"{name}={value!r} must be a positive int")
+        for name in ("updates_per_iteration", "learning_starts", "total_env_steps", "total_episodes"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 0:
+                raise ConfigError(f"{name}={value!r} must be an int >= 0")
+        if self.total_env_steps == 0 and self.total_episodes == 0:
+            raise ConfigError("set a budget: total_env_steps or total_episodes must be positive")
+        if not 0 <= self.her_relabel_prob <= 1:
+            raise ConfigError(f"her_relabel_prob={self.her_relabel_prob} must be in [0, 1]")
+        if self.batch_size > self.buffer_size:
+            raise ConfigError(f"batch_size={self.batch_size} exceeds buffer_size={self.buffer_size}")
+        object.__setattr__(self, "controllers", tuple(self.controllers))
+
+
+def _build(cls: type, values: Any, where: str) -> Any:
+    """Build dataclass `cls` from a plain mapping, rejecting unknown keys with the valid ones."""
+    if isinstance(values, cls):
+        return values
+    if not isinstance(values, dict):
+        raise ConfigError(f"{where or 'config'} must be a mapping, got {values!r}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - set(fields))
+    if unknown:
+        raise ConfigError(
+            f"unknown key(s) {unknown} in {where or 'the run config'}; valid keys: {sorted(fields)}")
+    kwargs = {}
+    for name, value in values.items():
+        default = fields[name].default_factory() if fields[name].default_factory is not dataclasses.MISSING else fields[name].default  # type: ignore[misc]
+        if dataclasses.is_dataclass(default):
+            value = _build(type(default), value, f"{where}{name}.")
+        elif isinstance(value, list):
+            value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
+        elif isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        kwargs[name] = value
+    return cls(**kwargs)
+
+
+def run_config_from_dict(values: dict[str, Any]) -> RunConfig:
+    """Validated RunConfig from a plain nested dict (as hydra composes it)."""
+    return _build(RunConfig, values, "")
+
+
+def to_dict(config: Any) -> dict[str, Any]:
+    """Plain nested dict (tuples as lists) of a config, for YAML/JSON."""
+    def plain(value: Any) -> Any:
+        if isinstance(value, (tuple, list)):
+            return [plain(v) for v in value]
+        if isinstance(value, dict):
+            return {k: plain(v) for k, v in value.items()}
+        return value
+    return plain(dataclasses.asdict(config))

@@ -1,0 +1,10 @@
+# Entry config of `python -m quadnav_jax.train` and `python -m quadnav_jax.evaluate`.
+# Every key and its default comes from quadnav_jax/config.py (RunConfig, EnvConfig, AgentConfig),
+# stored as the node `base`; the groups below only override. Choose with e.g.
+#   experiment=goalB algo=ddpg preset=paper seed=3 num_envs=128 env.battery_capacity=150
+defaults:
+  - base
+  - algo: td3          # td3 | ddpg
+  - preset: fast       # training sizes: fast (default, CPU-sized) | paper (Table 1) | gpu
+  - experiment: goalA  # goalA | goalB | goalA_nobattery | multigoal4 | anygoal
+  - _self_

@@ -1,0 +1,19 @@
+# @package _global_
+# Fidelity to Table 1 / Algorithm 1: one env, one update per env step, batch 32, buffer 5000,
+# 2500 episodes, evaluation of 10 episodes every 50 episodes, DDPG with OU noise.
+defaults:
+  - override /algo: ddpg
+num_envs: 1
+env_steps_per_iteration: 1
+updates_per_iteration: 1
+batch_size: 32
+buffer_size: 5000
+learning_starts: 32
+total_env_steps: 0
+total_episodes: 2500
+eval_every_episodes: 50
+eval_episodes: 10
+agent:
+  actor_hidden_sizes: [64, 64, 64]
+  critic_hidden_sizes: [64, 64, 64]
+  exploration: ou
