@@ -193,6 +193,11 @@ class EnvConfig:
         """7 with the battery level (eq. 1), 6 without."""
         return 7 if self.observe_battery else 6
 
+    def observation_scale(self) -> tuple[float, ...]:
+        """Per-feature scale of eq. 1 (arena size, capacity) learners divide observations by."""
+        w, h = self.arena_half_width, self.arena_z_max
+        return (w, w, h, w, w, h) + ((self.battery_capacity,) if self.observe_battery else ())
+
 
 def replace(config: Any, **changes: Any) -> Any:
     """A copy of a frozen config with `changes` applied (and validated again)."""
@@ -316,6 +321,8 @@ class RunConfig:
     """evaluate: run directory of a trained no-battery agent (controller 'nobattery')."""
     out: str = ""
     """evaluate: output folder for eval.json, trajectories.npz and plots."""
+    pid_tuned_path: str = ""
+    """evaluate: JSON gains of controller 'pid_tuned'; empty means results/pid_tuned_<name>.json."""
     env: EnvConfig = dataclasses.field(default_factory=EnvConfig)
     """The task."""
     agent: AgentConfig = dataclasses.field(default_factory=AgentConfig)

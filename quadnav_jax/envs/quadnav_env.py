@@ -89,10 +89,7 @@ class QuadNavEnv(Env):
 
     def observation_scale(self) -> jnp.ndarray:
         """A fixed per-feature scale (arena size, capacity) learners may divide observations by."""
-        cfg = self.config
-        w, h = cfg.arena_half_width, cfg.arena_z_max
-        scale = [w, w, h, w, w, h] + ([cfg.battery_capacity] if cfg.observe_battery else [])
-        return jnp.asarray(scale)
+        return jnp.asarray(self.config.observation_scale())
 
     def sample_goal(self, key: jax.Array) -> jnp.ndarray:
         """One goal per episode: uniform over the goal set, or uniform in the goal region."""
@@ -184,10 +181,11 @@ class QuadNavEnv(Env):
         steps = quad.steps + 1
         time_limit = steps >= cfg.max_episode_steps
         invalid = ~valid_action | ~finite
-        # One reason per episode end, in priority order (a crash beats a success in the same step).
+        # One reason per episode end, in priority order: a crash or an empty battery in the step that
+        # reaches the goal is not a success.
         termination = jnp.select(
-            [invalid, ground_crash, unstable, success, battery_empty, out_of_bounds, time_limit],
-            [INVALID_ACTION, CRASH, UNSTABLE, SUCCESS, BATTERY_EMPTY, OUT_OF_BOUNDS, TIME_LIMIT],
+            [invalid, ground_crash, unstable, battery_empty, success, out_of_bounds, time_limit],
+            [INVALID_ACTION, CRASH, UNSTABLE, BATTERY_EMPTY, SUCCESS, OUT_OF_BOUNDS, TIME_LIMIT],
             RUNNING,
         ).astype(jnp.int32)
         reached = termination == SUCCESS
@@ -219,6 +217,31 @@ class QuadNavEnv(Env):
             pipeline_state=quad, obs=self.observation(quad), reward=reward.astype(jnp.float32),
             done=done, metrics=metrics, info=info,
         )
+
+    def failure_penalty(self, termination: jnp.ndarray) -> jnp.ndarray:
+        """The penalty part of eq. 4 that a step ending for `termination` received."""
+        cfg = self.config
+        crashed = jnp.isin(termination, jnp.array([CRASH, UNSTABLE, BATTERY_EMPTY, INVALID_ACTION]))
+        return jnp.where(crashed, cfg.crash_penalty,
+                         jnp.where(termination == OUT_OF_BOUNDS, cfg.out_of_bounds_penalty, 0.0))
+
+    def goal_conditioned_reward(self, obs: jnp.ndarray, action: jnp.ndarray,
+                                next_obs: jnp.ndarray, goal: jnp.ndarray):
+        """Eq. 4 without its failure penalty, for any goal (HER relabelling): progress, battery
+        term (the drop of the observed battery), and the goal bonus; returns (reward, reached)."""
+        del action
+        cfg = self.config
+        previous = jnp.linalg.norm(goal - obs[0:3])
+        distance = jnp.linalg.norm(goal - next_obs[0:3])
+        reached = distance < cfg.goal_radius
+        drain = obs[6] - next_obs[6] if cfg.observe_battery else jnp.zeros(())
+        reward = navigation_reward(
+            previous, distance, drain, reached, jnp.zeros(()), jnp.zeros(()),
+            progress_weight=cfg.progress_weight, battery_divisor=cfg.battery_reward_divisor,
+            battery_in_reward=cfg.battery_in_reward, goal_reward=cfg.goal_reward,
+            crash_penalty=0.0, out_of_bounds_penalty=0.0,
+        )
+        return reward, reached.astype(jnp.float32)
 
     # --- pieces -------------------------------------------------------------------------------
     def observation(self, quad: QuadState) -> jnp.ndarray:

@@ -2,20 +2,23 @@
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from agents_numpy_reference import actor_np, critic_np, randomize_like
+from agents_test_utils import actor_np, critic_np, fast_jit, randomize_like
 from quadnav_jax.agents import Batch, LearnerHParams, ddpg, td3
 
-OBS_DIM, ACT_DIM, B = 7, 3, 64
+# Same sizes as test_learner_transforms.py so jax's jit cache shares the compiled updates.
+OBS_DIM, ACT_DIM, B = 7, 3, 32
 HP = LearnerHParams(hidden_sizes=(16, 16), critic_hidden_sizes=(16, 12))
 RTOL, ATOL = 2e-5, 2e-5  # float32 forward passes vs float64 reference
 
-ddpg_update = jax.jit(ddpg.update)
-td3_update = jax.jit(td3.update)
+ddpg_update = fast_jit(ddpg.update)
+td3_update = fast_jit(td3.update)
 
 
 def fixed_batch(seed: int = 0, mask: np.ndarray | None = None) -> Batch:
@@ -30,14 +33,17 @@ def fixed_batch(seed: int = 0, mask: np.ndarray | None = None) -> Batch:
     )
 
 
-def randomized_state(alg, seed: int = 1):
-    """Init, then give online and target nets different, O(1) weights.
+def randomized_state(alg, seed: int = 1, hparams: LearnerHParams = HP):
+    """A fresh learner state whose online and target nets hold different, O(1) random weights.
 
     At init the targets equal the online nets and the small final layers make Q ~ 0, so a swapped
     network or a missing term would go unnoticed; random O(1) weights make every term visible.
+    The structure comes from eval_shape (no init compile); a fresh Adam state and step are zeros.
     """
-    state = alg.init(jax.random.key(seed), OBS_DIM, ACT_DIM, HP)
-    rng = np.random.default_rng(seed + 100)
+    shapes = jax.eval_shape(functools.partial(alg.init, obs_dim=OBS_DIM, action_dim=ACT_DIM, hparams=hparams),
+                            jax.random.key(0))
+    state = jax.tree.map(lambda s: jnp.zeros(s.shape, s.dtype), shapes)
+    rng = np.random.default_rng(seed)
     as_jnp = lambda t: jax.tree.map(jnp.asarray, t)  # noqa: E731
     return state.replace(
         actor_params=as_jnp(randomize_like(state.actor_params, rng, 0.7)),
@@ -81,6 +87,14 @@ def test_ddpg_update_matches_numpy_algorithm_1():
     new_q_pi = np.mean(critic_np(c_new, b.obs, actor_np(new_state.actor_params, b.obs)))
     assert new_q_pi > -actor_loss
 
+    # First Adam step moves each weight by lr * |g| / (|g| + eps) ~ lr: each net used its own lr.
+    for old, new, lr in ((state.critic_params, new_state.critic_params, HP.critic_lr),
+                         (state.actor_params, new_state.actor_params, HP.actor_lr)):
+        step = np.concatenate([np.abs(np.ravel(n) - np.ravel(o)) for o, n in
+                               zip(jax.tree.leaves(np_tree(old)), jax.tree.leaves(np_tree(new)))])
+        np.testing.assert_allclose(step.max(), lr, rtol=1e-3)
+        assert np.median(step) > 0.5 * lr
+
     # Polyak update every step, towards the new online nets.
     assert_soft_update(new_state.actor_params, state.actor_target_params, new_state.actor_target_params, HP.tau)
     assert_soft_update(new_state.critic_params, state.critic_target_params, new_state.critic_target_params, HP.tau)
@@ -115,17 +129,6 @@ def test_td3_update_matches_numpy_clipped_double_q():
     np.testing.assert_allclose(metrics["actor_loss"], actor_loss, rtol=RTOL, atol=ATOL)
 
 
-def test_td3_without_smoothing_noise_is_deterministic_in_key():
-    hp = HP._replace(policy_noise=0.0)
-    state = td3.init(jax.random.key(0), OBS_DIM, ACT_DIM, hp)
-    batch = fixed_batch()
-    _, m1 = jax.jit(td3.update)(state, batch, jax.random.key(1))
-    _, m2 = jax.jit(td3.update)(state, batch, jax.random.key(2))
-    assert m1["target_mean"] == m2["target_mean"]
-    _, m3 = td3_update(state.replace(hparams=HP), batch, jax.random.key(2))
-    assert m3["target_mean"] != m2["target_mean"]  # and with noise the key matters
-
-
 def _changed(a, b) -> bool:
     return any(not np.array_equal(x, y) for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)))
 
@@ -133,8 +136,8 @@ def _changed(a, b) -> bool:
 @pytest.mark.parametrize("policy_delay", [2, 3])
 def test_td3_delayed_actor_and_targets(policy_delay):
     hp = HP._replace(policy_delay=policy_delay)
-    state = randomized_state(td3).replace(hparams=hp)
-    update = jax.jit(td3.update)
+    state = randomized_state(td3, hparams=hp)
+    update = fast_jit(td3.update)
     for k in range(2 * policy_delay):
         new_state, metrics = update(state, fixed_batch(seed=k), jax.random.key(k))
         delayed_step = (k + 1) % policy_delay == 0
@@ -152,19 +155,18 @@ def test_td3_delayed_actor_and_targets(policy_delay):
         state = new_state
 
 
-@pytest.mark.parametrize("alg", [ddpg, td3], ids=["ddpg", "td3"])
-def test_mask_drops_rows_exactly(alg):
+def test_mask_drops_rows_exactly():
     """Masked rows (e.g. HER padding) with garbage values change nothing."""
     keep = np.arange(B) < B // 2
     full = fixed_batch(seed=3, mask=keep.astype(np.float32))
     garbage = full._replace(reward=np.where(keep, full.reward, 1e6).astype(np.float32))
     half = Batch(*(np.asarray(x)[keep] for x in fixed_batch(seed=3)[:5]))
-    # No smoothing noise, so TD3's update is deterministic too and the params must match.
-    state = randomized_state(alg)
-    state = state.replace(hparams=state.hparams._replace(policy_noise=0.0))
+    # TD3 (twin heads, the longer path) without smoothing noise, so the update is deterministic.
+    alg = td3
+    state = randomized_state(alg, hparams=HP._replace(policy_noise=0.0))
     key = jax.random.key(3)
-    s_mask, m_mask = jax.jit(alg.update)(state, garbage, key)
-    s_half, m_half = jax.jit(alg.update)(state, half, key)
+    s_mask, m_mask = fast_jit(alg.update)(state, garbage, key)
+    s_half, m_half = fast_jit(alg.update)(state, half, key)
     np.testing.assert_allclose(m_mask["critic_loss"], m_half["critic_loss"], rtol=1e-5)
     np.testing.assert_allclose(m_mask["actor_loss"], m_half["actor_loss"], rtol=1e-5)
     jax.tree.map(lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-6),

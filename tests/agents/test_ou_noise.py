@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from agents_test_utils import fast_jit
 
 from quadnav_jax.agents import (
     OU_MU,
@@ -21,6 +24,7 @@ from quadnav_jax.agents import (
 )
 
 NUM_CHAINS = 40_000
+jit_ou_sequence = functools.partial(fast_jit, static_argnums=(1, 2))(ou_sequence)
 # 5 standard errors: a false failure has probability ~6e-7 per check (and the seed is fixed).
 Z = 5.0
 
@@ -47,7 +51,7 @@ def test_closed_form_matches_recursion(theta, sigma, mu, dt):
 def test_empirical_moments_match_closed_form(theta, sigma, mu, dt):
     x0 = 1.0
     times = [1, 2, 5, 30]
-    xs = np.asarray(ou_sequence(jax.random.key(0), max(times), (NUM_CHAINS,), theta, sigma, mu, dt, x0), np.float64)
+    xs = np.asarray(jit_ou_sequence(jax.random.key(0), max(times), (NUM_CHAINS,), theta, sigma, mu, dt, x0), np.float64)
     for t in times:
         mean, var = map(float, ou_closed_form_moments(t, x0, theta, sigma, mu, dt))
         sample = xs[t - 1]

@@ -1,10 +1,17 @@
-"""Independent float64 numpy forward passes of the agents' networks (for reference checks)."""
+"""Test helpers: float64 numpy forward passes of the agents' networks, and a fast-compiling jit."""
 
 from __future__ import annotations
 
+import functools
 from typing import Any, Dict
 
+import jax
 import numpy as np
+
+# On CPU, XLA compile time dominates these tests (programs are tiny, runs are short). Backend
+# optimisation level 0 compiles ~3x faster; it changes speed, not the float32 semantics.
+FAST_COMPILE = {"xla_backend_optimization_level": 0, "xla_llvm_disable_expensive_passes": True}
+fast_jit = functools.partial(jax.jit, compiler_options=FAST_COMPILE)
 
 
 def dense_stack(layers: Dict[str, Any], x: np.ndarray) -> np.ndarray:

@@ -1,0 +1,99 @@
+"""Does one vmapped `mjx.step` really cost more per env as the batch grows? (BENCHMARKS.md §CPU scaling)
+
+For each batch size, separately: compile time; the XLA buffer sizes of the step (arguments, outputs,
+temporaries: the working set); one step's wall and *process CPU* time; the same inside a jitted
+`fori_loop`; and a `fori_loop` over `lax.map(..., batch_size=chunk)` (vmapped chunks). Wall time
+on a shared machine includes time the process waits for a core; CPU time does not. The load
+average is printed before and after, so a run can be judged.
+
+    python benchmarks/mjx_cpu_scaling.py                              # 512 .. 8192
+    XLA_FLAGS=--xla_cpu_multi_thread_eigen=false python benchmarks/mjx_cpu_scaling.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+from mujoco import mjx
+
+sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parents[1])]
+from benchlib import parse_ints, print_table, system_header  # noqa: E402
+
+from quadnav_jax.physics import load_mj_model  # noqa: E402
+
+
+def timed(call, repeats: int) -> tuple[float, float, float]:
+    """(median wall, min wall, median CPU) seconds of `call()` after one warm-up."""
+    jax.block_until_ready(call())
+    walls, cpus = [], []
+    for _ in range(repeats):
+        wall, cpu = time.perf_counter(), time.process_time()
+        jax.block_until_ready(call())
+        walls.append(time.perf_counter() - wall)
+        cpus.append(time.process_time() - cpu)
+    return statistics.median(walls), min(walls), statistics.median(cpus)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--batch-sizes", default="512,1024,2048,4096,8192")
+    parser.add_argument("--loop-steps", type=int, default=20)
+    parser.add_argument("--chunk", type=int, default=1024)
+    parser.add_argument("--repeats", type=int, default=7)
+    args = parser.parse_args(argv)
+    print(system_header("mjx_cpu_scaling: per-env cost of a vmapped mjx.step vs batch"), flush=True)
+
+    model = mjx.put_model(load_mj_model())
+    blank = mjx.make_data(model)
+    blank = blank.replace(qpos=blank.qpos.at[2].set(1.0))  # in the air: no active contact
+    step = jax.vmap(lambda d: mjx.step(model, d))
+    n = args.loop_steps
+    rows = []
+    for batch in parse_ints(args.batch_sizes):
+        data = jax.jit(lambda d: jax.tree_util.tree_map(
+            lambda x: jnp.broadcast_to(x, (batch,) + x.shape), d))(blank)
+        start = time.perf_counter()
+        one = jax.jit(step).lower(data).compile()
+        compile_s = time.perf_counter() - start
+        memory = one.memory_analysis()
+        working_set = (memory.argument_size_in_bytes + memory.output_size_in_bytes
+                       + memory.temp_size_in_bytes)
+        single = timed(lambda: one(data), args.repeats)
+        looped = jax.jit(lambda d: jax.lax.fori_loop(0, n, lambda i, x: step(x), d))
+        loop = timed(lambda: looped(data), max(2, args.repeats // 3))
+        if batch > args.chunk and batch % args.chunk == 0:
+            per_env = lambda d: mjx.step(model, d)  # noqa: E731
+            chunked_step = jax.jit(lambda d: jax.lax.fori_loop(
+                0, n, lambda i, x: jax.lax.map(per_env, x, batch_size=args.chunk), d))
+            chunked = timed(lambda: chunked_step(data), max(2, args.repeats // 3))
+        else:
+            chunked = None
+        us = lambda seconds, steps=1: f"{seconds / steps / batch * 1e6:.2f}"  # noqa: E731
+        rows.append([
+            batch, f"{compile_s:.1f}", f"{working_set / 1e6:.1f}", f"{working_set / batch / 1e3:.1f}",
+            f"{single[0] * 1e3:.1f}", f"{single[1] * 1e3:.1f}", us(single[0]), us(single[2]),
+            us(loop[0], n), us(loop[2], n),
+            us(chunked[0], n) if chunked else "-", us(chunked[2], n) if chunked else "-",
+        ])
+        print(f"  batch {batch} done", flush=True)
+    print()
+    print_table(
+        ["batch", "compile s", "working set MB", "kB/env", "step wall ms (median)",
+         "step wall ms (min)", "us/env wall", "us/env CPU", "loop us/env wall", "loop us/env CPU",
+         f"map({args.chunk}) us/env wall", f"map({args.chunk}) us/env CPU"],
+        rows,
+    )
+    load = os.getloadavg()
+    print(f"\nload average at the end: {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} "
+          f"on {os.cpu_count()} CPUs; loop = jitted fori_loop of {n} steps")
+
+
+if __name__ == "__main__":
+    main()

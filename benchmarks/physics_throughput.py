@@ -1,0 +1,235 @@
+"""Physics steps/s side by side: the MJX and rigid backends of quadnav_jax against crazyflow.
+
+One run, the same method for every case (benchmarks/benchlib.py), batch sizes 1 .. 10,000 on CPU
+(`--gpu`: 1 .. 1,000,000). Cases, each a vmapped / batched step inside one jitted call:
+
+  ours   mjx step           `mjx.step` of assets/quadrotor.xml (contacts, constraint solver)
+         rigid step         `RigidPhysics.step` (plain-JAX 6-DoF rigid body, crude ground)
+         rigid+ctrl         our cascaded velocity controller + rigid step (one env substep)
+         env (rigid)        AutoResetWrapper(QuadNavEnv) step, counted in physics substeps
+  peer   cf fp rotor_vel    crazyflow Sim, first-principles dynamics, rotor-speed commands: the
+                            bare dynamics pipeline (rotor dynamics, drag, Euler, floor clip)
+         cf fp attitude     crazyflow Sim defaults: first principles + Mellinger attitude control
+         cf so_rpy attitude crazyflow Sim, fitted so_rpy model (its cheapest dynamics)
+         cf gym ReachPos    crazyflow's gymnasium VectorEnv `ReachPosEnv` (so_rpy), per sim step
+
+crazyflow's steps are at its default 500 Hz, ours at the MJCF's 100 Hz: steps/s counts steps, not
+simulated seconds. Its `Sim.step(n)` is a jitted `lax.scan` with static n (`sim._step`, timed
+directly so that the same input is stepped at every repeat); we time ours with a traced n.
+
+    python benchmarks/physics_throughput.py                 # CPU, 1..10k
+    python benchmarks/physics_throughput.py --gpu           # GPU, 1..1M
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+# crazyflow requires SciPy's array API mode, which must be set before anything imports scipy.
+os.environ.setdefault("SCIPY_ARRAY_API", "1")
+
+HERE = Path(__file__).resolve().parent
+sys.path[:0] = [str(HERE), str(HERE.parent)]
+
+CPU_BATCHES = "1,10,100,1000,10000"
+GPU_BATCHES = "1,100,10000,100000,1000000"
+OURS = ("mjx step", "rigid step", "rigid+ctrl", "env (rigid)")
+PEER = ("cf fp rotor_vel", "cf fp attitude", "cf so_rpy attitude", "cf gym ReachPos")
+
+
+def import_crazyflow(allow_stub: bool) -> tuple[object | None, str]:
+    """(crazyflow module or None, a note on how it was imported or why it was skipped)."""
+    note = ""
+    try:
+        import casadi  # noqa: F401
+    except ImportError:
+        if not allow_stub:
+            return None, "skipped: casadi (needed by `import crazyflow`) is not installed"
+        sys.path.insert(0, str(HERE / "casadi_stub"))
+        note = ("casadi not installed: an inert stub stands in for it (crazyflow imports it for "
+                "its symbolic models only; the numeric sim timed here never calls it). ")
+    try:
+        import crazyflow
+    except Exception as error:  # noqa: BLE001 - any failure means: skip the peer, say why
+        return None, f"skipped: import crazyflow failed ({type(error).__name__}: {error})"
+    return crazyflow, note + f"crazyflow {crazyflow.__version__}"
+
+
+def our_cases(batch: int, envs: dict) -> dict:
+    """name -> (builder returning (loop, state), physics steps per loop iteration, first n)."""
+    import jax
+    import jax.numpy as jnp
+
+    from env_throughput import bare_physics_loop, full_env_loop
+    from quadnav_jax.physics.base import VehicleParams
+
+    rigid_env = envs["rigid"]
+
+    def rigid_with_controller():
+        physics, controller = rigid_env.physics, rigid_env.controller
+        loop_state = bare_physics_loop(rigid_env, batch)[1]
+        nominal = VehicleParams(mass_scale=jnp.float32(1.0), thrust_scale=jnp.float32(1.0))
+        command = jnp.zeros(3)
+
+        def substep(state, integral):
+            thrusts, integral = controller(physics.kinematics(state), command, integral)
+            return physics.step(state, thrusts, nominal), integral
+
+        step = jax.vmap(substep)
+
+        def loop(carry, n):
+            return jax.lax.fori_loop(0, n, lambda i, c: step(*c), carry)
+
+        return loop, (loop_state, jnp.zeros((batch, 3)))
+
+    return {
+        "mjx step": (lambda: bare_physics_loop(envs["mjx"], batch), 1, 4),
+        "rigid step": (lambda: bare_physics_loop(rigid_env, batch), 1, 8),
+        "rigid+ctrl": (rigid_with_controller, 1, 8),
+        "env (rigid)": (lambda: full_env_loop(rigid_env, batch), rigid_env.substeps, 1),
+    }
+
+
+def crazyflow_sim_call(crazyflow, batch: int, dynamics: str, control: str, device: str):
+    """make_call(n) for crazyflow's jitted step of n steps, from hover at 1 m with hover commands."""
+    import jax.numpy as jnp
+    from crazyflow.control.transform import motor_force2rotor_vel
+    from crazyflow.dynamics import load_params
+
+    # fused_mjx_model only merges the drone's visual meshes (render model); the step never reads it.
+    sim = crazyflow.Sim(n_worlds=batch, n_drones=1, dynamics=dynamics, control=control,
+                        device=device, fused_mjx_model=True)
+    sim.reset()
+    params = load_params(sim.dynamics, sim.drone)
+    weight = float(params["mass"]) * 9.81
+    states = sim.data.states
+    sim.data = sim.data.replace(states=states.replace(pos=states.pos.at[..., 2].set(1.0)))
+    if control == "rotor_vel":
+        rpm = motor_force2rotor_vel(jnp.full((batch, 1, 4), weight / 4), params["rpm2thrust"])
+        sim.rotor_vel_control(rpm)
+    else:
+        sim.attitude_control(jnp.zeros((batch, 1, 4)).at[..., 3].set(weight))
+    data = sim.data
+    return lambda n: (lambda: sim._step(data, n_steps=n))
+
+
+def crazyflow_gym_call(crazyflow, batch: int, device: str):
+    """make_call(n): n steps of crazyflow's ReachPosEnv (gymnasium VectorEnv) at hover thrust."""
+    import jax.numpy as jnp
+
+    env = crazyflow.envs.ReachPosEnv(num_envs=batch, device=device)
+    env.reset(seed=0)
+    low, high = env.single_action_space.low, env.single_action_space.high
+    action = jnp.broadcast_to(jnp.asarray((low + high) / 2), (batch, low.shape[0]))
+
+    def make_call(n):
+        def call():
+            out = None
+            for _ in range(n):
+                out = env.step(action)
+            return out
+        return call
+
+    return make_call, env.n_substeps
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--gpu", action="store_true", help=f"GPU batch sizes {GPU_BATCHES}")
+    parser.add_argument("--batch-sizes", default="", help=f"comma list (default CPU {CPU_BATCHES})")
+    parser.add_argument("--cases", default=",".join(OURS + PEER), help="comma list of case names")
+    parser.add_argument("--target-seconds", type=float, default=0.5)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--time-budget", type=float, default=float("inf"),
+                        help="seconds; measurements not started by then are skipped")
+    parser.add_argument("--no-casadi-stub", action="store_true",
+                        help="skip crazyflow instead of stubbing a missing casadi")
+    parser.add_argument("--json", default="")
+    args = parser.parse_args(argv)
+
+    crazyflow, peer_note = import_crazyflow(allow_stub=not args.no_casadi_stub)
+    import jax
+
+    from benchlib import (Budget, format_rate, parse_ints, print_table, short_error, system_header,
+                          time_loop, time_static)
+    from quadnav_jax.config import EnvConfig
+    from quadnav_jax.envs import QuadNavEnv
+
+    print(system_header("physics_throughput: quadnav_jax backends vs crazyflow"), flush=True)
+    print(f"peer: {peer_note}", flush=True)
+    batches = parse_ints(args.batch_sizes or (GPU_BATCHES if args.gpu else CPU_BATCHES))
+    cases = [c.strip() for c in args.cases.split(",")]
+    device = "gpu" if jax.default_backend() == "gpu" else "cpu"
+    budget = Budget(args.time_budget)
+    envs = {name: QuadNavEnv(EnvConfig(physics=name)) for name in ("mjx", "rigid")}
+    results: dict[str, dict[int, object]] = {case: {} for case in cases}
+
+    for batch in batches:
+        ours = our_cases(batch, envs)
+        for case in cases:
+            if budget.spent():
+                results[case][batch] = "budget"
+                continue
+            start = time.perf_counter()
+            try:
+                if case in ours:
+                    build, per_iteration, first = ours[case]
+                    loop, state = build()
+                    timing = time_loop(loop, state, target_seconds=args.target_seconds,
+                                       repeats=args.repeats, first_steps=first)
+                elif case in PEER:
+                    if crazyflow is None:
+                        results[case][batch] = "skipped"
+                        continue
+                    if case == "cf gym ReachPos":
+                        make_call, per_iteration = crazyflow_gym_call(crazyflow, batch, device)
+                    else:
+                        dynamics, control = {
+                            "cf fp rotor_vel": ("first_principles", "rotor_vel"),
+                            "cf fp attitude": ("first_principles", "attitude"),
+                            "cf so_rpy attitude": ("so_rpy", "attitude"),
+                        }[case]
+                        make_call = crazyflow_sim_call(crazyflow, batch, dynamics, control, device)
+                        per_iteration = 1
+                    timing = time_static(make_call, target_seconds=args.target_seconds,
+                                         repeats=args.repeats, first_steps=2)
+                else:
+                    raise ValueError(f"unknown case {case!r}; valid: {list(OURS + PEER)}")
+                results[case][batch] = timing.rate(batch) * per_iteration
+            except Exception as error:  # noqa: BLE001 - report (OOM, unsupported) and carry on
+                results[case][batch] = short_error(error)
+            value = results[case][batch]
+            shown = format_rate(value) if isinstance(value, float) else value
+            print(f"  {case:>20} batch={batch:>8}: {shown} steps/s "
+                  f"({time.perf_counter() - start:.0f} s incl. compile)", flush=True)
+
+    show = lambda v: format_rate(v) if isinstance(v, float) else str(v)  # noqa: E731
+    print("\nphysics steps/s (all envs together)")
+    print_table(["batch"] + cases, [[b] + [show(results[c].get(b)) for c in cases] for b in batches])
+
+    ratios = [("rigid step", "cf fp rotor_vel"), ("rigid step", "cf so_rpy attitude"),
+              ("rigid+ctrl", "cf fp attitude"), ("env (rigid)", "cf gym ReachPos"),
+              ("mjx step", "cf fp rotor_vel")]
+    ratios = [(a, b) for a, b in ratios if a in results and b in results]
+    if ratios:
+        def ratio(a, b, batch):
+            x, y = results[a].get(batch), results[b].get(batch)
+            return f"{x / y:.3g}x" if isinstance(x, float) and isinstance(y, float) else "-"
+
+        print("\nratios (ours / crazyflow), > 1 means ours is faster")
+        print_table(["batch"] + [f"{a} / {b}" for a, b in ratios],
+                    [[b] + [ratio(x, y, b) for x, y in ratios] for b in batches])
+    if args.json:
+        Path(args.json).write_text(json.dumps(
+            {"peer": peer_note, "results": {c: {str(b): v for b, v in r.items()}
+                                            for c, r in results.items()}}, indent=1))
+    return results
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,196 @@
+"""Battery lower bound (issue 5, part 2): the least battery an open-loop plan needs to a goal.
+
+From the nominal start (no noise) an open-loop sequence of velocity commands, `tanh(raw[t])`
+(eq. 2), is optimised by Adam with gradients through the rollout (`rollout.py`): soft battery used
+until arrival (eq. 3) plus a reach penalty on the distance left at the horizon. Arrival is asked
+within `goal_radius - margin`, and the width of the smooth arrival is annealed, so that the plan
+also arrives by the hard 0.5 m rule. The plan starts as the straight line at the velocity limit,
+the analytic reference of PAPER.md (139.5 for goal A, 122.8 for goal B at 0.25 s and 1 m/s).
+The best plan is replayed in the real env (contacts, terminations) next to the straight_line
+controller; its battery there is the number reported.
+
+    python -m quadnav_jax.differentiable.lower_bound --goal A --out results/lower_bound_goalA.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import functools
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+
+from quadnav_jax.config import EnvConfig
+from quadnav_jax.control.baselines import make_straight_line_controller
+from quadnav_jax.differentiable.flight import batched_reset, flight_env, goal_config, nominal_config
+from quadnav_jax.differentiable.rollout import (
+    OpenLoopPlan,
+    RolloutCostConfig,
+    make_open_loop_controller,
+    mean_cost,
+)
+from quadnav_jax.envs.battery import battery_drain
+from quadnav_jax.envs.quadnav_env import QuadNavEnv
+
+
+def straight_line_reference(env_config: EnvConfig, goal: Any) -> float:
+    """PAPER.md's analytic bound: fly start -> goal at constant velocity with the slowest-to-finish
+    axis at its limit, drain eq. 3 per control step (fractional last step), no take-off or braking."""
+    delta = np.abs(np.asarray(goal, float) - np.asarray(env_config.start, float))
+    limit = np.asarray(env_config.velocity_limit, float)
+    duration = float(np.max(delta / limit))
+    steps = duration / env_config.control_period
+    velocity = delta / duration
+    drain = float(battery_drain(jnp.asarray(velocity), env_config.battery_exponent))
+    return steps * drain
+
+
+def straight_line_plan(env_config: EnvConfig, goal: Any, num_steps: int, scale: float = 0.95) -> OpenLoopPlan:
+    """Raw commands of the constant straight-line command (fastest axis at `scale` x its limit)."""
+    direction = (np.asarray(goal, float) - np.asarray(env_config.start, float)) / np.asarray(env_config.velocity_limit)
+    action = scale * direction / np.max(np.abs(direction))
+    raw = np.arctanh(action)
+    return OpenLoopPlan(raw_commands=jnp.asarray(np.tile(raw, (num_steps, 1)), jnp.float32))
+
+
+@functools.lru_cache(maxsize=8)
+def open_loop_objective(env: QuadNavEnv, num_steps: int):
+    """Jitted `(plan, states, keys, horizon, cost_config) -> ((mean cost, RolloutResult), grad)`."""
+    objective = mean_cost(env, make_open_loop_controller(), num_steps)
+    return jax.jit(jax.value_and_grad(objective, has_aux=True))
+
+
+@dataclasses.dataclass(frozen=True)
+class LowerBoundResult:
+    """The best plan found and what it costs."""
+
+    battery_used: float  # flight model, until arrival within goal_radius - margin
+    plan: OpenLoopPlan
+    position: np.ndarray  # [T + 1, 3] flight-model trajectory of the plan
+    steps_to_goal: int
+    history: list
+
+
+def optimise_plan(env_config: EnvConfig, num_steps: int | None = None, iterations: int = 300,
+                  lr: float = 0.05, margin: float = 0.1, miss_penalty: float = 20.0,
+                  temperature: tuple[float, float] = (0.1, 0.02), log_every: int = 0) -> LowerBoundResult:
+    """Adam on the raw open-loop commands from the nominal start of `env_config` (its first goal).
+    Keeps the plan with the least battery among those that arrive (hard) within radius - margin."""
+    config = nominal_config(env_config)
+    goal = config.goals[0]
+    if num_steps is None:  # the straight line's duration plus room for take-off and braking
+        num_steps = int(math.ceil(max(abs(g - s) / v for g, s, v in zip(goal, config.start, config.velocity_limit))
+                                  / config.control_period)) + 8
+    env = flight_env(config)
+    states = batched_reset(env)(jax.random.split(jax.random.PRNGKey(0), 1))
+    keys = jax.random.split(jax.random.PRNGKey(1), 1)
+    objective = open_loop_objective(env, num_steps)
+    plan = straight_line_plan(config, goal, num_steps)
+    optimiser = optax.apply_if_finite(optax.adam(lr), max_consecutive_errors=5)
+    opt_state = optimiser.init(plan)
+    best, history = None, []
+    for iteration in range(iterations + 1):
+        fraction = iteration / max(iterations, 1)
+        tau = temperature[0] * (temperature[1] / temperature[0]) ** fraction
+        cost_config = RolloutCostConfig(miss_penalty=miss_penalty, reach_temperature=tau,
+                                        goal_radius=config.goal_radius - margin)
+        (cost, result), grad = objective(plan, states, keys, num_steps, cost_config)
+        battery, reached = float(result.battery_used[0]), bool(result.reached[0])
+        if reached and (best is None or battery < best.battery_used):
+            best = LowerBoundResult(battery_used=battery, plan=plan, position=np.asarray(result.position[0]),
+                                    steps_to_goal=int(result.steps_to_goal[0]), history=[])
+        row = {"iteration": iteration, "cost": float(cost), "battery_used": battery, "reached": reached,
+               "steps_to_goal": int(result.steps_to_goal[0]), "final_distance": float(result.final_distance[0]),
+               "grad_norm": float(optax.global_norm(grad)), "temperature": tau}
+        history.append(row)
+        if log_every and iteration % log_every == 0:
+            print("  ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()),
+                  flush=True)
+        if iteration < iterations:
+            updates, opt_state = optimiser.update(grad, opt_state, plan)
+            plan = optax.apply_updates(plan, updates)
+    if best is None:
+        raise RuntimeError(f"no plan of {num_steps} steps reached the goal in {iterations} iterations; "
+                           "raise the miss penalty, the iterations or num_steps")
+    return dataclasses.replace(best, history=history)
+
+
+def replay_in_real_env(env_config: EnvConfig, plan: OpenLoopPlan) -> dict[str, dict[str, Any]]:
+    """The plan and the straight_line controller in the real env (contacts) from the nominal start."""
+    from quadnav_jax.evaluation.rollout import evaluate_controllers
+
+    config = nominal_config(env_config)
+    env = QuadNavEnv(config)
+    open_loop = make_open_loop_controller()._replace(params=plan)
+    controllers = {"straight_line": make_straight_line_controller(env.velocity_limit), "lower_bound": open_loop}
+    results = evaluate_controllers(env, controllers, jax.random.PRNGKey(0), num_episodes=1,
+                                   num_steps=int(plan.raw_commands.shape[0]))
+    table = {}
+    for name, episode in results.items():
+        length = int(episode.length[0])
+        table[name] = {
+            "success": bool(episode.success[0]),
+            "battery_used": float(episode.battery_used[0]),
+            "steps": length,
+            "final_distance": float(episode.final_distance[0]),
+            "termination": int(episode.termination[0]),
+            "position": np.asarray(episode.position[0, : length + 1]).round(4).tolist(),
+            "commanded_velocity": np.asarray(episode.commanded_velocity[0, :length]).round(4).tolist(),
+        }
+    return table
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    """Command-line entry: optimise the plan, replay it in the real env, write JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--goal", default="A", help="goal A or B (section 4.1)")
+    parser.add_argument("--out", default=None, help="output JSON (default results/lower_bound_goal<G>.json)")
+    parser.add_argument("--iterations", type=int, default=300, help="Adam steps")
+    parser.add_argument("--lr", type=float, default=0.05, help="Adam learning rate on raw commands")
+    parser.add_argument("--steps", type=int, default=None, help="plan length (control steps)")
+    parser.add_argument("--margin", type=float, default=0.1, help="arrive within goal_radius - margin (m)")
+    parser.add_argument("--miss-penalty", type=float, default=20.0, help="battery units per metre missed")
+    args = parser.parse_args(argv)
+
+    env_config = goal_config(args.goal)
+    out = Path(args.out or f"results/lower_bound_goal{args.goal.upper()}.json")
+    start = time.perf_counter()
+    best = optimise_plan(env_config, args.steps, args.iterations, args.lr, args.margin, args.miss_penalty,
+                         log_every=max(1, args.iterations // 10))
+    seconds = time.perf_counter() - start
+    real = replay_in_real_env(env_config, best.plan)
+    reference = straight_line_reference(env_config, env_config.goals[0])
+    print(f"optimised in {seconds:.1f} s; flight model: {best.battery_used:.2f} in {best.steps_to_goal} steps")
+    print(f"{'':<28}{'battery':>9}{'steps':>7}{'success':>9}")
+    print(f"{'analytic straight line':<28}{reference:>9.2f}")
+    for name, row in real.items():
+        print(f"{name + ' (real env)':<28}{row['battery_used']:>9.2f}{row['steps']:>7d}{str(row['success']):>9}")
+    record = {
+        "goal": args.goal.upper(),
+        "lower_bound": real["lower_bound"]["battery_used"] if real["lower_bound"]["success"] else None,
+        "flight_model_battery": best.battery_used,
+        "analytic_straight_line": reference,
+        "straight_line_controller": real["straight_line"]["battery_used"],
+        "real_env": real,
+        "commands": np.tanh(np.asarray(best.plan.raw_commands)).round(5).tolist(),
+        "flight_model_position": best.position.round(4).tolist(),
+        "settings": {k: v for k, v in vars(args).items() if k != "out"},
+        "seconds": seconds,
+        "history": best.history,
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(record, indent=1))
+    print(f"wrote {out}")
+    return record
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,215 @@
+"""Gradient-tuned PID (issue 5, part 1): the paper's position PID with gains fitted by Adam.
+
+The objective is the differentiable rollout's cost (`rollout.py`): battery used until arrival
+(eq. 3, with the smooth arrival weight) plus a penalty for not reaching the goal, averaged over a
+fresh batch of noisy episodes (initial tilt, vehicle noise) every iteration. Gains stay positive by
+optimising their logarithms; x and y share gains, as the paper writes them, and the integral gains
+stay zero (the paper has none). Tuning runs in the contact-free flight model; the command-line
+entry then evaluates the initial and the tuned gains in the real env (contacts, terminations) on
+held-out episodes and writes the gains as the JSON the evaluator loads as controller `pid_tuned`:
+
+    python -m quadnav_jax.differentiable.tune_pid --goal A --out results/pid_tuned_goalA.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import time
+from pathlib import Path
+from typing import Any, Mapping
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+
+from quadnav_jax.config import EnvConfig
+from quadnav_jax.control.baselines import PID1, PID2, PIDGains, make_pid_controller, pid_gains
+from quadnav_jax.differentiable.flight import batched_reset, flight_env, goal_config
+from quadnav_jax.differentiable.rollout import RolloutCostConfig, RolloutResult, mean_cost
+from quadnav_jax.envs.quadnav_env import QuadNavEnv
+
+GAIN_NAMES = ("kp_xy", "kp_z", "kd_xy", "kd_z")
+"""The tuned gains, in the paper's naming (section 4.3); ki stays 0."""
+INITIAL_GAINS = {"pid1": PID1, "pid2": PID2}
+
+
+def gains_from_log(log_gains: jnp.ndarray) -> PIDGains:
+    """PIDGains from log([kp_xy, kp_z, kd_xy, kd_z]) (always positive, zero integral gains)."""
+    kp_xy, kp_z, kd_xy, kd_z = jnp.exp(log_gains)
+    zero = jnp.zeros((), log_gains.dtype)
+    return PIDGains(kp=jnp.stack([kp_xy, kp_xy, kp_z]), ki=jnp.stack([zero, zero, zero]),
+                    kd=jnp.stack([kd_xy, kd_xy, kd_z]))
+
+
+def log_gains(gains: Mapping[str, float]) -> jnp.ndarray:
+    """log([kp_xy, kp_z, kd_xy, kd_z]) of paper-style gains (e.g. PID1); all must be positive."""
+    values = [float(gains[name]) for name in GAIN_NAMES]
+    if min(values) <= 0:
+        raise ValueError(f"gains {dict(zip(GAIN_NAMES, values))} must all be positive")
+    return jnp.log(jnp.asarray(values, jnp.float32))
+
+
+def gains_dict(log_gains_: jnp.ndarray) -> dict[str, float]:
+    """{kp_xy, kp_z, kd_xy, kd_z} as plain floats."""
+    return {name: float(v) for name, v in zip(GAIN_NAMES, np.exp(np.asarray(log_gains_)))}
+
+
+@functools.lru_cache(maxsize=8)
+def pid_objective(env: QuadNavEnv, num_steps: int):
+    """Jitted `(log_gains, states, keys, horizon, cost_config) -> ((mean cost, RolloutResult),
+    d cost / d log_gains)`, compiled once per (env, num_steps, batch size)."""
+    controller = make_pid_controller(gains_from_log(jnp.zeros(4)), env.velocity_limit,
+                                     env.config.control_period)
+    objective = mean_cost(env, controller, num_steps, transform=gains_from_log)
+    return jax.jit(jax.value_and_grad(objective, has_aux=True))
+
+
+def episode_batch(env: QuadNavEnv, key: jax.Array, num_episodes: int) -> tuple[Any, jax.Array]:
+    """`num_episodes` fresh initial states and per-episode keys."""
+    reset_key, act_key = jax.random.split(key)
+    states = batched_reset(env)(jax.random.split(reset_key, num_episodes))
+    return states, jax.random.split(act_key, num_episodes)
+
+
+def evaluate_log_gains(env: QuadNavEnv, log_gains_: jnp.ndarray, key: jax.Array, num_batches: int,
+                       batch_size: int, horizon: int,
+                       cost_config: RolloutCostConfig | None = None) -> dict[str, float]:
+    """Mean cost and hard metrics of fixed gains over `num_batches` x `batch_size` flight-model
+    episodes (the same compiled objective as the tuning, so no new compilation)."""
+    objective = pid_objective(env, horizon)
+    cost_config = cost_config or RolloutCostConfig(goal_radius=env.config.goal_radius)
+    results = []
+    for batch_key in jax.random.split(key, num_batches):
+        states, keys = episode_batch(env, batch_key, batch_size)
+        (_, result), _ = objective(log_gains_, states, keys, horizon, cost_config)
+        results.append(result)
+    result = jax.tree_util.tree_map(lambda *x: np.concatenate(x), *results)
+    return summarise(result)
+
+
+def summarise(result: RolloutResult) -> dict[str, float]:
+    """Batch means of a RolloutResult's scalar metrics."""
+    return {
+        "cost": float(np.mean(result.cost)),
+        "battery_used": float(np.mean(result.battery_used)),
+        "success_rate": float(np.mean(result.reached)),
+        "steps_to_goal": float(np.mean(result.steps_to_goal)),
+        "final_distance": float(np.mean(result.final_distance)),
+    }
+
+
+def tune_pid_gains(env_config: EnvConfig, init_gains: Mapping[str, float], num_episodes: int,
+                   horizon: int, iterations: int, key: jax.Array, lr: float = 0.05,
+                   cost_config: RolloutCostConfig | None = None,
+                   log_every: int = 0) -> tuple[dict[str, float], list[dict[str, Any]]]:
+    """Adam on log-gains against battery used + miss penalty over `num_episodes` noisy episodes
+    of `horizon` control steps (new episodes every iteration). Returns the final gains
+    ({kp_xy, kp_z, kd_xy, kd_z}) and one history row per iteration."""
+    if num_episodes <= 0 or horizon <= 0 or iterations < 0:
+        raise ValueError(f"num_episodes={num_episodes} and horizon={horizon} must be positive, "
+                         f"iterations={iterations} >= 0")
+    env = flight_env(env_config)
+    objective = pid_objective(env, horizon)
+    cost_config = cost_config or RolloutCostConfig(goal_radius=env_config.goal_radius)
+    theta = log_gains(init_gains)
+    # A non-finite gradient (it should not happen in the flight model) skips the step.
+    optimiser = optax.apply_if_finite(optax.adam(lr), max_consecutive_errors=5)
+    opt_state = optimiser.init(theta)
+    history = []
+    for iteration in range(iterations):
+        key, batch_key = jax.random.split(key)
+        states, keys = episode_batch(env, batch_key, num_episodes)
+        (cost, result), grad = objective(theta, states, keys, horizon, cost_config)
+        row = {"iteration": iteration, **summarise(result), "grad_norm": float(optax.global_norm(grad)),
+               **gains_dict(theta)}
+        history.append(row)
+        if log_every and iteration % log_every == 0:
+            print("  ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                            for k, v in row.items()), flush=True)
+        updates, opt_state = optimiser.update(grad, opt_state, theta)
+        theta = optax.apply_updates(theta, updates)
+    return gains_dict(theta), history
+
+
+def gains_json(gains: Mapping[str, float]) -> dict[str, list[float]]:
+    """The evaluator's format: kp, ki, kd, each [x, y, z]."""
+    pid = pid_gains(**gains)
+    return {name: [float(v) for v in np.asarray(getattr(pid, name))] for name in ("kp", "ki", "kd")}
+
+
+def _evaluate_real(env_config: EnvConfig, named_gains: Mapping[str, Mapping[str, float]],
+                   key: jax.Array, num_episodes: int) -> dict[str, dict[str, float]]:
+    """Success rate and battery of each gain set in the real env (contacts, terminations)."""
+    from quadnav_jax.evaluation.rollout import evaluate_controllers
+
+    env = QuadNavEnv(env_config)
+    controllers = {name: make_pid_controller(pid_gains(**gains), env.velocity_limit,
+                                             env_config.control_period)
+                   for name, gains in named_gains.items()}
+    results = evaluate_controllers(env, controllers, key, num_episodes=num_episodes)
+    table = {}
+    for name, episodes in results.items():
+        success = np.asarray(episodes.success)
+        battery = np.asarray(episodes.battery_used)
+        table[name] = {
+            "success_rate": float(success.mean()),
+            "battery_used_mean": float(battery.mean()),
+            "battery_used_successful_mean": float(battery[success].mean()) if success.any() else None,
+            "length_mean": float(np.asarray(episodes.length).mean()),
+        }
+    return table
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    """Command-line entry: tune, evaluate initial vs tuned gains in the real env, write JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--goal", default="A", help="goal A or B (section 4.1)")
+    parser.add_argument("--out", default=None, help="output JSON (default results/pid_tuned_goal<G>.json)")
+    parser.add_argument("--init", default="pid2", choices=sorted(INITIAL_GAINS), help="initial gains")
+    parser.add_argument("--episodes", type=int, default=16, help="noisy episodes per iteration")
+    parser.add_argument("--horizon", type=int, default=100, help="control steps per episode")
+    parser.add_argument("--iterations", type=int, default=60, help="Adam steps")
+    parser.add_argument("--lr", type=float, default=0.05, help="Adam learning rate on log-gains")
+    parser.add_argument("--miss-penalty", type=float, default=10.0, help="battery units per metre missed")
+    parser.add_argument("--eval-episodes", type=int, default=100, help="held-out real-env episodes")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+
+    env_config = goal_config(args.goal)
+    out = Path(args.out or f"results/pid_tuned_goal{args.goal.upper()}.json")
+    init = INITIAL_GAINS[args.init]
+    tune_key, eval_key = jax.random.split(jax.random.PRNGKey(args.seed))
+    cost_config = RolloutCostConfig(miss_penalty=args.miss_penalty, goal_radius=env_config.goal_radius)
+    start = time.perf_counter()
+    gains, history = tune_pid_gains(env_config, init, args.episodes, args.horizon, args.iterations,
+                                    tune_key, args.lr, cost_config, log_every=max(1, args.iterations // 10))
+    tuning_seconds = time.perf_counter() - start
+    evaluation = _evaluate_real(env_config, {args.init: init, "pid_tuned": gains}, eval_key,
+                                args.eval_episodes)
+    print(f"tuned in {tuning_seconds:.1f} s: " + ", ".join(f"{k}={v:.4f}" for k, v in gains.items()))
+    print(f"{'controller':<12}{'success':>9}{'battery (all)':>15}{'battery (succ.)':>17}{'steps':>8}")
+    for name, row in evaluation.items():
+        successful = row["battery_used_successful_mean"]
+        print(f"{name:<12}{row['success_rate']:>9.2f}{row['battery_used_mean']:>15.2f}"
+              f"{(successful if successful is not None else float('nan')):>17.2f}{row['length_mean']:>8.1f}")
+    record = {
+        **gains_json(gains),
+        "gains": gains,
+        "goal": args.goal.upper(),
+        "init": {"name": args.init, **init},
+        "settings": {k: v for k, v in vars(args).items() if k != "out"},
+        "tuning_seconds": tuning_seconds,
+        "evaluation": evaluation,
+        "history": history,
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(record, indent=1))
+    print(f"wrote {out}")
+    return record
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,181 @@
+"""Controller registry: every controller the evaluator can compare, built by name.
+
+`pid1`, `pid2` (section 4.3) and `straight_line` (the battery reference of PAPER.md) are always
+available; `pid_tuned` reads gains written by the differentiable tuner; `agent` and `nobattery`
+load trained policies from run directories (`agent_run=`, `nobattery_run=`).
+
+A learned policy sees observations as its own training env produced them: per-controller
+observation adapters pick the agent's features out of the evaluation env's observation (the
+no-battery agent of section 4.2 observes 6 numbers, the evaluation env may give 7) and divide by
+the agent's observation scale; its normalised action is re-expressed for the evaluation env's
+velocity limit.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import jax
+import jax.numpy as jnp
+
+from quadnav_jax.config import ConfigError, EnvConfig, RunConfig, run_config_from_dict
+from quadnav_jax.control.baselines import (
+    PID1,
+    PID2,
+    Controller,
+    PIDGains,
+    make_pid_controller,
+    make_straight_line_controller,
+    pid_gains,
+)
+from quadnav_jax.envs.quadnav_env import QuadNavEnv
+
+CONTROLLER_NAMES = ("pid1", "pid2", "straight_line", "pid_tuned", "agent", "nobattery")
+"""Every name `build_controllers` accepts."""
+
+# Names of the entries of eq. 1, in order; the battery level exists only where it is observed.
+OBSERVATION_FEATURES = ("x", "y", "z", "goal_x", "goal_y", "goal_z", "battery")
+
+
+def observation_features(config: EnvConfig) -> tuple[str, ...]:
+    """Names of the observation entries an env with `config` produces (eq. 1)."""
+    return OBSERVATION_FEATURES[: config.observation_size]
+
+
+def make_observation_adapter(agent_config: EnvConfig,
+                             eval_config: EnvConfig) -> Callable[[jnp.ndarray], jnp.ndarray]:
+    """Map the evaluation env's observation [..., D_eval] to the agent's [..., D_agent].
+
+    Raises ConfigError where the agent needs a feature the evaluation env does not observe.
+    """
+    eval_features = observation_features(eval_config)
+    agent_features = observation_features(agent_config)
+    missing = [f for f in agent_features if f not in eval_features]
+    if missing:
+        raise ConfigError(
+            f"the agent observes {list(agent_features)} but the evaluation env only gives "
+            f"{list(eval_features)} (missing {missing}); evaluate it with env.observe_battery=true")
+    if agent_features == eval_features:
+        return lambda obs: obs
+    indices = jnp.asarray([eval_features.index(f) for f in agent_features])
+    return lambda obs: jnp.take(obs, indices, axis=-1)
+
+
+def make_policy_controller(actor_params: Any, agent_config: EnvConfig, env: QuadNavEnv) -> Controller:
+    """A Controller running the deterministic actor trained on `agent_config` in `env`: its
+    observation adapted and divided by the agent's observation scale, no exploration noise."""
+    from quadnav_jax.agents import policy_apply  # flax modules only when a learned policy is used
+
+    adapt = make_observation_adapter(agent_config, env.config)
+    # The scale the agent was trained with (its own arena and battery capacity), not the env's.
+    obs_scale = jnp.asarray(agent_config.observation_scale())
+    # A normalised action means action * velocity_limit m/s: keep the agent's metres per second.
+    action_scale = jnp.asarray(agent_config.velocity_limit) / env.velocity_limit
+
+    def act(params: Any, obs: jnp.ndarray, state: Any, key: jax.Array):
+        del key
+        action = policy_apply(params, adapt(obs) / obs_scale)
+        return jnp.clip(action * action_scale, -1.0, 1.0), state
+
+    return Controller(params=actor_params, init_state=lambda obs: (), act=act)
+
+
+def pid_tuned_path(run_config: RunConfig) -> Path:
+    """Default location of the tuned PID gains: results/pid_tuned_<experiment name>.json."""
+    return Path("results") / f"pid_tuned_{run_config.name}.json"
+
+
+def _tune_command(run_config: RunConfig, path: Path) -> str:
+    match = re.fullmatch(r"goal([A-Z])", run_config.name)
+    goal = match.group(1) if match else "A"
+    return f"python -m quadnav_jax.differentiable.tune_pid --goal {goal} --out {path}"
+
+
+def load_pid_gains(path: str | Path, run_config: RunConfig | None = None) -> PIDGains:
+    """PIDGains from a JSON file with keys kp, ki, kd, each a list of 3 numbers (x, y, z)."""
+    path = Path(path)
+    if not path.is_file():
+        command = _tune_command(run_config or RunConfig(), path)
+        raise FileNotFoundError(
+            f"controller 'pid_tuned' needs tuned gains at {path}, which does not exist; "
+            f"create it with:\n  {command}")
+    try:
+        data = json.loads(path.read_text())
+        gains = {k: [float(v) for v in data[k]] for k in ("kp", "ki", "kd")}
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as err:
+        raise ConfigError(
+            f"{path}: tuned PID gains must be JSON with keys kp, ki, kd, each 3 numbers ({err!r})"
+        ) from None
+    for key, values in gains.items():
+        if len(values) != 3 or not all(math.isfinite(v) for v in values):
+            raise ConfigError(f"{path}: {key}={values} must be 3 finite numbers (x, y, z)")
+    return PIDGains(**{k: jnp.asarray(v, jnp.float32) for k, v in gains.items()})
+
+
+def _load_policy(run_dir: str) -> tuple[Any, RunConfig]:
+    """The trained actor and its RunConfig from `run_dir` (imported late: training is optional)."""
+    try:
+        from quadnav_jax.training.checkpoint import load_policy
+    except ImportError as err:
+        raise ImportError(
+            f"loading a trained policy needs quadnav_jax.training.checkpoint.load_policy ({err})"
+        ) from err
+    actor_params, run_config = load_policy(run_dir)
+    if isinstance(run_config, Mapping):
+        run_config = run_config_from_dict(dict(run_config))
+    return actor_params, run_config
+
+
+def _learned(kind: str, run_dir: str, env: QuadNavEnv) -> Controller:
+    if not run_dir:
+        raise ConfigError(f"controller '{kind}' needs {kind}_run=RUN_DIR (a training run directory)")
+    if not Path(run_dir).exists():
+        raise FileNotFoundError(f"controller '{kind}': run directory {run_dir} does not exist")
+    actor_params, agent_run_config = _load_policy(run_dir)
+    return make_policy_controller(actor_params, agent_run_config.env, env)
+
+
+def build_controller(name: str, run_config: RunConfig, env: QuadNavEnv,
+                     pid_tuned_file: str | Path | None = None) -> Controller:
+    """The controller called `name` (one of CONTROLLER_NAMES) for flying `env`."""
+    cfg = env.config
+    if name == "pid1":
+        return make_pid_controller(pid_gains(**PID1), env.velocity_limit, cfg.control_period)
+    if name == "pid2":
+        return make_pid_controller(pid_gains(**PID2), env.velocity_limit, cfg.control_period)
+    if name == "straight_line":
+        return make_straight_line_controller(env.velocity_limit)
+    if name == "pid_tuned":
+        gains = load_pid_gains(pid_tuned_file or run_config.pid_tuned_path or pid_tuned_path(run_config), run_config)
+        return make_pid_controller(gains, env.velocity_limit, cfg.control_period)
+    if name == "agent":
+        return _learned("agent", run_config.agent_run, env)
+    if name == "nobattery":
+        return _learned("nobattery", run_config.nobattery_run, env)
+    raise ConfigError(f"unknown controller {name!r}; valid choices: {list(CONTROLLER_NAMES)}")
+
+
+def check_controller_names(names: Sequence[str]) -> list[str]:
+    """`names` as a list; ConfigError on an unknown, repeated or empty choice (before any build)."""
+    names = [names] if isinstance(names, str) else list(names)
+    unknown = [n for n in names if n not in CONTROLLER_NAMES]
+    if unknown:
+        raise ConfigError(
+            f"unknown controller(s) {unknown}; valid choices: {list(CONTROLLER_NAMES)}")
+    if not names:
+        raise ConfigError(f"no controllers given; valid choices: {list(CONTROLLER_NAMES)}")
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise ConfigError(f"controller(s) {repeated} given more than once")
+    return names
+
+
+def build_controllers(names: Sequence[str], run_config: RunConfig, env: QuadNavEnv,
+                      pid_tuned_file: str | Path | None = None) -> dict[str, Controller]:
+    """{name: Controller} for `names`, in order; unknown or repeated names raise ConfigError."""
+    names = check_controller_names(names)
+    return {name: build_controller(name, run_config, env, pid_tuned_file) for name in names}

@@ -1,0 +1,54 @@
+"""The on-device replay buffer (flashbax) and the transitions it holds.
+
+flashbax's trajectory buffer keeps one time axis per env, so the same buffer serves plain
+transition sampling (sequence length 1) and HER, which needs segments of consecutive steps of
+one env to find future achieved goals. brax's replay buffers were the alternative; flashbax is
+maintained on its own, is pure-functional and donatable, and samples sequences.
+"""
+
+from __future__ import annotations
+
+import flashbax as fbx
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from quadnav_jax.agents import Batch
+
+
+@struct.dataclass
+class StoredTransition:
+    """One env step as stored: what the learner needs, plus what HER needs to relabel it."""
+
+    obs: jnp.ndarray  # [obs_dim]
+    action: jnp.ndarray  # [3] normalised
+    reward: jnp.ndarray  # eq. 4 reward as received
+    next_obs: jnp.ndarray  # the true final observation at an episode end (not the reset one)
+    terminal: jnp.ndarray  # 1 for crash / unstable / battery empty / out of bounds / goal
+    episode_end: jnp.ndarray  # terminal or time-limit truncation: where an episode stops
+    failure_penalty: jnp.ndarray  # the penalty part of `reward` (HER keeps it when relabelling)
+    failure: jnp.ndarray  # 1 for a failure terminal (stays terminal under any goal)
+
+
+def make_replay_buffer(num_envs: int, buffer_size: int, batch_size: int, sequence_length: int,
+                       min_transitions: int):
+    """A flashbax trajectory buffer of `buffer_size` transitions spread over `num_envs` rows."""
+    time_axis = max(buffer_size // num_envs, sequence_length + 1)
+    if batch_size % sequence_length:
+        raise ValueError(f"batch_size={batch_size} must be a multiple of the HER segment length "
+                         f"{sequence_length}")
+    return fbx.make_trajectory_buffer(
+        add_batch_size=num_envs,
+        sample_batch_size=batch_size // sequence_length,
+        sample_sequence_length=sequence_length,
+        period=1,
+        min_length_time_axis=max(min_transitions // num_envs, sequence_length),
+        max_length_time_axis=time_axis,
+    )
+
+
+def as_batch(transitions: StoredTransition) -> Batch:
+    """Flatten sampled [B, T, ...] transitions into the learners' Batch [B*T, ...]."""
+    flat = jax.tree_util.tree_map(lambda x: x.reshape((-1,) + x.shape[2:]), transitions)
+    return Batch(obs=flat.obs, action=flat.action, reward=flat.reward, next_obs=flat.next_obs,
+                 terminal=flat.terminal)

@@ -1,0 +1,136 @@
+"""`python -m quadnav_jax.evaluate` end to end, in-process, on a tiny budget.
+
+One module-scoped run (4 episodes of 20 steps, rigid physics so that the jit compile stays small)
+of pid1, straight_line and a randomly initialised no-battery agent (6 observations in a 7-number
+env) feeds the tests of the files it writes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from quadnav_jax import evaluate
+from quadnav_jax.agents import Actor
+from quadnav_jax.cli import compose_run_config
+from quadnav_jax.config import ConfigError, RunConfig
+from quadnav_jax.control.baselines import make_straight_line_controller
+from quadnav_jax.evaluation import registry
+from quadnav_jax.evaluation.io import load_trajectories
+
+EPISODES, STEPS = 4, 20
+CONTROLLERS = ["pid1", "straight_line", "nobattery"]
+SUMMARY_KEYS = {"success_rate", "success_rate_ci95", "battery_used_mean", "battery_used_std",
+                "battery_used_mean_all", "time_to_goal_mean", "episode_return_mean",
+                "final_distance_mean", "episodes", "terminations", "battery_ratio_to_reference"}
+METADATA_KEYS = {"experiment", "eval_seed", "num_episodes", "jax_version", "device", "controllers",
+                 "battery_reference", "files", "env"}
+TINY = ["env.physics=rigid", f"final_eval_episodes={EPISODES}", f"env.max_episode_steps={STEPS}"]
+
+
+@pytest.fixture(scope="module")
+def evaluated(tmp_path_factory):
+    """Run main() once; returns (report, printed table, output folder)."""
+    out = tmp_path_factory.mktemp("eval")
+    run_dir = tmp_path_factory.mktemp("nobattery_run")
+    agent_config = compose_run_config(["experiment=goalA_nobattery", *TINY])
+    actor = Actor(hidden_sizes=(8,), action_dim=3).init(jax.random.PRNGKey(0), jnp.zeros(6))
+    printed = io.StringIO()
+    with pytest.MonkeyPatch.context() as patch, contextlib.redirect_stdout(printed):
+        patch.setattr(registry, "_load_policy", lambda path: (actor, agent_config))
+        report = evaluate.main(["experiment=goalA", *TINY, f"controllers=[{','.join(CONTROLLERS)}]",
+                                f"out={out}", "eval_seed=7", f"nobattery_run={run_dir}"])
+    return report, printed.getvalue(), out
+
+
+def test_eval_json_schema(evaluated):
+    report, _, out = evaluated
+    written = json.loads((out / "eval.json").read_text())
+    assert written == json.loads(json.dumps(report))
+    assert METADATA_KEYS <= set(written)
+    assert written["experiment"] == "goalA" and written["eval_seed"] == 7
+    assert written["num_episodes"] == EPISODES and written["jax_version"] == jax.__version__
+    assert list(written["controllers"]) == CONTROLLERS
+    for name, summary in written["controllers"].items():
+        assert SUMMARY_KEYS <= set(summary), name
+        assert summary["episodes"] == EPISODES
+        assert sum(summary["terminations"].values()) == EPISODES  # every episode ended, once
+        low, high = summary["success_rate_ci95"]
+        assert 0.0 <= low <= summary["success_rate"] <= high <= 1.0
+    assert written["battery_reference"]["controller"] == "straight_line"
+
+
+def test_printed_table(evaluated):
+    _, printed, _ = evaluated
+    assert "success [95% CI]" in printed and "vs straight_line" in printed
+    for name in CONTROLLERS:
+        assert name in printed
+
+
+def test_trajectories_npz_shapes(evaluated):
+    _, _, out = evaluated
+    data = load_trajectories(out / "trajectories.npz")
+    assert set(data) == set(CONTROLLERS) | {"meta"}
+    for name in CONTROLLERS:
+        arrays = data[name]
+        assert arrays["position"].shape == (EPISODES, STEPS + 1, 3)
+        assert arrays["commanded_velocity"].shape == (EPISODES, STEPS, 3)
+        assert arrays["measured_velocity"].shape == (EPISODES, STEPS, 3)
+        assert arrays["battery"].shape == (EPISODES, STEPS + 1)
+        assert arrays["alive"].shape == (EPISODES, STEPS)
+        np.testing.assert_array_equal(arrays["alive"].sum(axis=1), arrays["length"])
+    assert float(data["meta"]["control_period"]) == 0.25
+
+
+def test_identical_initial_states_across_controllers(evaluated):
+    _, _, out = evaluated
+    data = load_trajectories(out / "trajectories.npz")
+    first = data[CONTROLLERS[0]]
+    assert not np.allclose(first["position"][0, 0], first["position"][1, 0])  # episodes differ
+    for name in CONTROLLERS[1:]:
+        np.testing.assert_array_equal(data[name]["position"][:, 0], first["position"][:, 0])
+        np.testing.assert_array_equal(data[name]["battery"][:, 0], first["battery"][:, 0])
+        np.testing.assert_array_equal(data[name]["goal"], first["goal"])
+
+
+def test_figures_written(evaluated):
+    report, _, out = evaluated
+    for key in ("trajectories_plot", "battery_boxplot"):
+        path = out / report["files"][key]
+        assert path.suffix == ".png"
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 10_000
+
+
+def test_unknown_controller_fails_before_any_work(tmp_path):
+    with pytest.raises(ConfigError) as err:
+        evaluate.main(["experiment=goalA", "controllers=[pid1,ppo]", f"out={tmp_path}"])
+    assert "ppo" in str(err.value) and "straight_line" in str(err.value)
+    assert not any(tmp_path.iterdir())
+
+
+def test_default_out_dir():
+    assert evaluate.default_out_dir(RunConfig(name="goalB")).as_posix() == "runs/eval-goalB"
+    assert evaluate.default_out_dir(RunConfig(out="/tmp/x")).as_posix() == "/tmp/x"
+
+
+def test_evaluate_run_config_from_python(tmp_path):
+    """What the training loop calls for its final evaluation: ready controllers, own file name."""
+    run_config = compose_run_config(["experiment=goalB", "env.physics=rigid",
+                                     "final_eval_episodes=2", "env.max_episode_steps=8"])
+    from quadnav_jax.envs import QuadNavEnv
+
+    env = QuadNavEnv(run_config.env)
+    controllers = {"straight_line": make_straight_line_controller(env.velocity_limit)}
+    report = evaluate.evaluate_run_config(run_config, controllers, tmp_path,
+                                          json_name="final_eval.json", env=env, plots=False)
+    assert json.loads((tmp_path / "final_eval.json").read_text())["experiment"] == "goalB"
+    assert report["controllers"]["straight_line"]["episodes"] == 2
+    assert report["controllers"]["straight_line"]["battery_ratio_to_reference"] in (None, pytest.approx(1.0))
+    assert (tmp_path / "final_eval_trajectories.npz").is_file()
+    assert not (tmp_path / "eval.json").exists()
