@@ -2,7 +2,7 @@
 
 For each batch size, separately: compile time; the XLA buffer sizes of the step (arguments, outputs,
 temporaries: the working set); one step's wall and *process CPU* time; the same inside a jitted
-`fori_loop`; and a `fori_loop` over `lax.map(..., batch_size=chunk)` (vmapped chunks). Wall time
+`fori_loop`; and a `fori_loop` over `chunked_vmap` (a `lax.map` over vmapped chunks). Wall time
 on a shared machine includes time the process waits for a core; CPU time does not. The load
 average is printed before and after, so a run can be judged.
 
@@ -27,6 +27,29 @@ sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve
 from benchlib import parse_ints, print_table, system_header  # noqa: E402
 
 from quadnav_jax.physics import load_mj_model  # noqa: E402
+
+
+def chunked_vmap(fn, chunk: int):
+    """vmap `fn` over the leading axis, `chunk` envs at a time (a `lax.map` over vmapped chunks).
+
+    The proposed helper of BENCHMARKS.md. Written out rather than `lax.map(fn, xs, batch_size=)`
+    because that one fails on mjx.Data (jax 0.10.2: ZeroDivisionError on its size-0 leaves).
+    The batch must be a multiple of `chunk`; a smaller batch is vmapped whole.
+    """
+    batched = jax.vmap(fn)
+
+    def run(tree):
+        batch = jax.tree_util.tree_leaves(tree)[0].shape[0]
+        if batch <= chunk:
+            return batched(tree)
+        if batch % chunk:
+            raise ValueError(f"batch {batch} is not a multiple of chunk {chunk}")
+        split = jax.tree_util.tree_map(
+            lambda x: x.reshape((batch // chunk, chunk) + x.shape[1:]), tree)
+        out = jax.lax.map(batched, split)
+        return jax.tree_util.tree_map(lambda x: x.reshape((batch,) + x.shape[2:]), out)
+
+    return run
 
 
 def timed(call, repeats: int) -> tuple[float, float, float]:
@@ -69,9 +92,8 @@ def main(argv: list[str] | None = None) -> None:
         looped = jax.jit(lambda d: jax.lax.fori_loop(0, n, lambda i, x: step(x), d))
         loop = timed(lambda: looped(data), max(2, args.repeats // 3))
         if batch > args.chunk and batch % args.chunk == 0:
-            per_env = lambda d: mjx.step(model, d)  # noqa: E731
-            chunked_step = jax.jit(lambda d: jax.lax.fori_loop(
-                0, n, lambda i, x: jax.lax.map(per_env, x, batch_size=args.chunk), d))
+            chunk_step = chunked_vmap(lambda d: mjx.step(model, d), args.chunk)
+            chunked_step = jax.jit(lambda d: jax.lax.fori_loop(0, n, lambda i, x: chunk_step(x), d))
             chunked = timed(lambda: chunked_step(data), max(2, args.repeats // 3))
         else:
             chunked = None

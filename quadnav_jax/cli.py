@@ -32,3 +32,20 @@ def compose_run_config(overrides: Sequence[str] = ()) -> RunConfig:
         raise ConfigError(message) from None
     values = OmegaConf.to_container(composed, resolve=True)
     return run_config_from_dict(values)  # type: ignore[arg-type]
+
+
+GROUPS = ("experiment", "algo", "preset")
+
+
+def apply_overrides(config: RunConfig, overrides: Sequence[str]) -> RunConfig:
+    """`config` with plain `key=value` overrides applied (no group selection): used on resume,
+    where the saved config is the base and only budgets and switches may change."""
+    plain = [o for o in overrides if o.split("=", 1)[0].lstrip("+") not in GROUPS]
+    ignored = [o for o in overrides if o not in plain]
+    if ignored:
+        print(f"note: {ignored} ignored on resume: the run keeps its saved experiment, algo and preset")
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(to_dict(config)), OmegaConf.from_dotlist(plain))
+    except OmegaConfBaseException as err:
+        raise ConfigError(f"bad override in {plain}: {err}") from None
+    return run_config_from_dict(OmegaConf.to_container(merged, resolve=True))  # type: ignore[arg-type]

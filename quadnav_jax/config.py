@@ -214,9 +214,9 @@ class AgentConfig:
 
     algo: str = "td3"
     """'ddpg' (Algorithm 1) or 'td3' (clipped double Q, target smoothing, delayed actor)."""
-    actor_hidden_sizes: tuple[int, ...] = (256, 256)
+    actor_hidden_sizes: tuple[int, ...] = (128, 128)
     """Actor MLP widths (the paper: 3 x 64 in sec. 4.2, 128 everywhere in sec. 4.4)."""
-    critic_hidden_sizes: tuple[int, ...] = (256, 256)
+    critic_hidden_sizes: tuple[int, ...] = (128, 128)
     """Critic MLP widths."""
     actor_lr: float = 1e-4
     """Table 1."""

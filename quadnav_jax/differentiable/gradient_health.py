@@ -61,9 +61,9 @@ def gradient_health(env_config: EnvConfig, horizons: Sequence[int] = DEFAULT_HOR
         rows.append({
             "horizon": int(horizon),
             "pid_cost": float(pid_cost),
-            "pid_grad_norm": float(optax.global_norm(pid_grad)),
+            "pid_grad_norm": float(optax.tree.norm(pid_grad)),
             "plan_cost": float(plan_cost),
-            "plan_grad_norm": float(optax.global_norm(plan_grad)),
+            "plan_grad_norm": float(optax.tree.norm(plan_grad)),
             # Sensitivity to the first command vs the last one inside the horizon.
             "plan_grad_first_step": float(per_step[0]),
             "plan_grad_last_step": float(per_step[horizon - 1]),

@@ -109,7 +109,7 @@ def optimise_plan(env_config: EnvConfig, num_steps: int | None = None, iteration
                                     steps_to_goal=int(result.steps_to_goal[0]), history=[])
         row = {"iteration": iteration, "cost": float(cost), "battery_used": battery, "reached": reached,
                "steps_to_goal": int(result.steps_to_goal[0]), "final_distance": float(result.final_distance[0]),
-               "grad_norm": float(optax.global_norm(grad)), "temperature": tau}
+               "grad_norm": float(optax.tree.norm(grad)), "temperature": tau}
         history.append(row)
         if log_every and iteration % log_every == 0:
             print("  ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()),

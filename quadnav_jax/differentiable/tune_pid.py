@@ -123,7 +123,7 @@ def tune_pid_gains(env_config: EnvConfig, init_gains: Mapping[str, float], num_e
         key, batch_key = jax.random.split(key)
         states, keys = episode_batch(env, batch_key, num_episodes)
         (cost, result), grad = objective(theta, states, keys, horizon, cost_config)
-        row = {"iteration": iteration, **summarise(result), "grad_norm": float(optax.global_norm(grad)),
+        row = {"iteration": iteration, **summarise(result), "grad_norm": float(optax.tree.norm(grad)),
                **gains_dict(theta)}
         history.append(row)
         if log_every and iteration % log_every == 0:

@@ -1,0 +1,293 @@
+"""`python -m quadnav_jax.train experiment=goalA [key=value ...]`: train, evaluate, compare.
+
+The Python loop only drives the jitted iteration (quadnav_jax.training.loop), logs, evaluates
+(every `eval_every_episodes` finished episodes: the frozen policy on `eval_episodes` episodes, the
+best kept, as in section 3.4) and checkpoints. At the end the best actor is evaluated on
+`final_eval_episodes` episodes beside PID1, PID2 and the straight-line reference, on identical
+episodes, into RUN_DIR/final_eval.json. `num_seeds > 1` trains the seeds at once with jax.vmap.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+PROCESS_START = time.time()
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+from quadnav_jax.config import ConfigError, RunConfig, replace  # noqa: E402
+
+
+class _StopFlag:
+    """Set by SIGINT/SIGTERM: the loop checkpoints and stops at the end of the iteration."""
+
+    def __init__(self):
+        self.signal: int | None = None
+
+    def __call__(self, signum, frame):
+        del frame
+        if self.signal is not None:  # a second Ctrl-C: stop now
+            raise KeyboardInterrupt
+        self.signal = signum
+
+
+def resolve_run_dir(config: RunConfig) -> Path:
+    """The run folder: run_dir, or runs/<name>-<algo>-s<seed> (numbered if it already exists)."""
+    if config.run_dir:
+        return Path(config.run_dir)
+    base = Path("runs") / f"{config.name}-{config.agent.algo}-s{config.seed}"
+    if config.resume or not base.exists():
+        return base
+    index = 1
+    while Path(f"{base}-{index}").exists():
+        index += 1
+    return Path(f"{base}-{index}")
+
+
+class _Log:
+    """CSV + TensorBoard scalars of a run."""
+
+    def __init__(self, run_dir: Path, resume: bool):
+        from tensorboardX import SummaryWriter
+
+        self.run_dir = run_dir
+        self.writer = SummaryWriter(str(run_dir / "tensorboard"))
+        self._files = {}
+        self._resume = resume
+
+    def row(self, table: str, values: dict) -> None:
+        path = self.run_dir / f"{table}.csv"
+        new = not path.exists()
+        with path.open("a", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(values))
+            if new:
+                writer.writeheader()
+            writer.writerow(values)
+        step = int(values.get("transitions", 0))
+        for key, value in values.items():
+            if isinstance(value, (int, float)) and key != "transitions":
+                self.writer.add_scalar(f"{table}/{key}", value, step)
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+def _device_summary() -> str:
+    device = jax.devices()[0]
+    return f"{jax.device_count()} x {device.platform}: {getattr(device, 'device_kind', device.platform)}"
+
+
+def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
+    """Train one seed with the Python loop: progress bar, periodic eval, checkpoints, resume."""
+    from tqdm import tqdm
+
+    from quadnav_jax.training import checkpoint
+    from quadnav_jax.training.loop import budget_iterations, make_train_fns
+    from quadnav_jax.training.sharding import shard_for_devices
+
+    fns = make_train_fns(config)
+    key = jax.random.PRNGKey(config.seed)
+    init = jax.jit(fns.init)
+    carry = init(key)
+    carry, iteration = shard_for_devices(carry, fns.iteration, config.num_envs)
+    evaluate = jax.jit(fns.evaluate)
+    eval_key = jax.random.PRNGKey(config.eval_seed + 1)  # periodic eval never sees the final test
+
+    loop = dict(iteration=0, transitions=0, episodes=0, successes=0, next_eval=config.eval_every_episodes,
+                best_return=-float("inf"), best_success=0.0, time_to_solve_s=None, evaluations=0,
+                train_seconds=0.0)
+    if config.resume:
+        carry, loop = checkpoint.restore_latest(run_dir, jax.eval_shape(init, key))
+        carry, iteration = shard_for_devices(carry, fns.iteration, config.num_envs)
+        print(f"resumed {run_dir} at iteration {loop['iteration']} ({loop['transitions']} transitions)")
+    log = _Log(run_dir, config.resume)
+    total_iterations = budget_iterations(config, fns.transitions_per_iteration)
+    bar = tqdm(total=total_iterations * fns.transitions_per_iteration if total_iterations else config.total_episodes,
+               initial=loop["transitions"] if total_iterations else loop["episodes"],
+               unit=" steps" if total_iterations else " episodes", disable=not config.progress_bar,
+               dynamic_ncols=True, file=sys.stdout,
+               mininterval=1.0 if sys.stdout.isatty() else 15.0)
+    stop = _StopFlag()
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    recent_success = []
+    window_start, window_steps = time.time(), 0
+    status = "finished"
+    try:
+        while True:
+            if total_iterations and loop["iteration"] >= total_iterations:
+                break
+            if not total_iterations and loop["episodes"] >= config.total_episodes:
+                break
+            started = time.time()
+            carry, metrics = iteration(carry)
+            metrics = jax.device_get(metrics)
+            loop["train_seconds"] += time.time() - started
+            loop["iteration"] += 1
+            loop["transitions"] += fns.transitions_per_iteration
+            finished = int(metrics["episodes"])
+            loop["episodes"] += finished
+            loop["successes"] += int(metrics["successes"])
+            if finished:
+                recent_success.append((finished, int(metrics["successes"])))
+                recent_success = recent_success[-50:]
+            window_steps += fns.transitions_per_iteration
+            if loop["iteration"] % 10 == 0 or loop["iteration"] == 1:
+                elapsed = max(time.time() - window_start, 1e-9)
+                n = sum(f for f, _ in recent_success)
+                row = dict(iteration=loop["iteration"], transitions=loop["transitions"],
+                           episodes=loop["episodes"],
+                           train_success_rate=(sum(s for _, s in recent_success) / n) if n else 0.0,
+                           env_steps_per_s=window_steps / elapsed,
+                           updates_per_s=window_steps / elapsed / fns.transitions_per_iteration
+                           * config.updates_per_iteration,
+                           **{k: float(v) for k, v in metrics.items() if k not in ("episodes", "successes")})
+                log.row("metrics", row)
+                bar.set_postfix(episodes=loop["episodes"], success=f"{row['train_success_rate']:.2f}",
+                                steps_per_s=f"{row['env_steps_per_s']:.0f}", refresh=False)
+                window_start, window_steps = time.time(), 0
+            bar.update(fns.transitions_per_iteration if total_iterations else finished)
+
+            if loop["episodes"] >= loop["next_eval"]:
+                loop["next_eval"] += config.eval_every_episodes * max(
+                    1, (loop["episodes"] - loop["next_eval"]) // config.eval_every_episodes + 1)
+                summary = {k: float(v) for k, v in jax.device_get(
+                    evaluate(carry.learner.actor_params, eval_key)).items()}
+                loop["evaluations"] += 1
+                log.row("test_curve", dict(episodes=loop["episodes"], transitions=loop["transitions"],
+                                           return_mean=summary["eval_return"],
+                                           success_rate=summary["eval_success"],
+                                           battery_used_mean=summary["eval_battery"],
+                                           wall_s=time.time() - PROCESS_START))
+                if summary["eval_return"] > loop["best_return"]:
+                    loop["best_return"], loop["best_success"] = summary["eval_return"], summary["eval_success"]
+                    checkpoint.save_best(run_dir, loop["iteration"], carry.learner.actor_params,
+                                         dict(summary, episodes=loop["episodes"], transitions=loop["transitions"]))
+                if loop["time_to_solve_s"] is None and summary["eval_success"] >= 0.99:
+                    loop["time_to_solve_s"] = time.time() - PROCESS_START
+                bar.write(f"eval @ {loop['episodes']} episodes: return {summary['eval_return']:.2f}, "
+                          f"success {summary['eval_success']:.0%}, battery {summary['eval_battery']:.1f}")
+                if config.target_success > 0 and summary["eval_success"] >= config.target_success:
+                    status = "solved"
+                    break
+            if loop["iteration"] % config.checkpoint_every_iterations == 0:
+                checkpoint.save_latest(run_dir, loop["iteration"], carry, loop)
+            if stop.signal is not None:
+                status = "interrupted"
+                break
+    finally:
+        bar.close()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    checkpoint.save_latest(run_dir, loop["iteration"], carry, loop)
+    if loop["evaluations"] == 0 or status != "interrupted" and not (run_dir / "best.json").exists():
+        summary = {k: float(v) for k, v in jax.device_get(evaluate(carry.learner.actor_params, eval_key)).items()}
+        checkpoint.save_best(run_dir, loop["iteration"], carry.learner.actor_params,
+                             dict(summary, episodes=loop["episodes"], transitions=loop["transitions"]))
+    log.close()
+    return dict(loop, status=status)
+
+
+def train_seeds(config: RunConfig, run_dir: Path) -> dict[str, Any]:
+    """Train `num_seeds` seeds at once: jax.jit(jax.vmap(make_train(config)))(keys)."""
+    from quadnav_jax.training import checkpoint
+    from quadnav_jax.training.loop import make_train
+
+    seeds = [config.seed + i for i in range(config.num_seeds)]
+    keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds])
+    print(f"training seeds {seeds} together (vmapped, in-graph evaluation; no progress bar)")
+    started = time.time()
+    out = jax.block_until_ready(jax.jit(jax.vmap(make_train(config)))(keys))
+    wall = time.time() - started
+    out = jax.device_get(out)
+    for index, seed in enumerate(seeds):
+        seed_dir = run_dir / f"seed{seed}"
+        checkpoint.save_run_config(seed_dir, replace(config, seed=seed, num_seeds=1, run_dir=str(seed_dir)))
+        params = jax.tree_util.tree_map(lambda x: x[index], out["best_actor_params"])
+        checkpoint.save_best(seed_dir, 0, params, dict(best_eval_return=float(out["best_eval_return"][index])))
+        curve = {k: np.asarray(v[index]) for k, v in out["curve"].items()}
+        with (seed_dir / "test_curve.csv").open("w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(["episodes", "transitions", "return_mean", "success_rate", "battery_used_mean", "seed"])
+            for row in zip(curve["episodes"], curve["transitions"], curve["eval_return"],
+                           curve["eval_success"], curve["eval_battery"]):
+                writer.writerow([int(row[0]), int(row[1]), float(row[2]), float(row[3]), float(row[4]), seed])
+    return dict(status="finished", seeds=seeds, train_wall_s=wall,
+                episodes=[int(e) for e in out["episodes"]])
+
+
+def final_comparison(config: RunConfig, run_dir: Path) -> dict[str, Any]:
+    """Best actor vs PID1, PID2, straight line (and the no-battery agent) on identical episodes."""
+    from quadnav_jax.evaluate import evaluate_run_config, format_table
+
+    controllers = [c for c in ("pid1", "pid2", "straight_line") if c in config.controllers] + ["agent"]
+    if config.nobattery_run:
+        controllers.append("nobattery")
+    eval_config = replace(config, agent_run=str(run_dir), controllers=tuple(controllers))
+    report = evaluate_run_config(eval_config, controllers, out_dir=run_dir, json_name="final_eval.json")
+    print(format_table(report))
+    return report
+
+
+def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
+    """Entry point of `python -m quadnav_jax.train`."""
+    from quadnav_jax.cli import apply_overrides, compose_run_config
+    from quadnav_jax.training import checkpoint
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    config = compose_run_config(argv)
+    run_dir = resolve_run_dir(config)
+    if not config.resume and (run_dir / checkpoint.LOOP_STATE_FILE).exists():
+        raise ConfigError(f"{run_dir} already holds a run: pass resume=true to continue it, or another run_dir")
+    if config.resume:
+        # The saved config is the base; the command line may only change budgets and switches.
+        config = apply_overrides(checkpoint.load_run_config(run_dir), argv)
+    config = replace(config, run_dir=str(run_dir))
+    checkpoint.save_run_config(run_dir, config)
+    print(f"quadnav_jax.train: {config.name}, {config.agent.algo}, physics={config.env.physics}, "
+          f"{config.num_envs} envs, seed {config.seed}, run_dir {run_dir}, devices {_device_summary()}")
+    if config.num_seeds > 1:
+        result = train_seeds(config, run_dir)
+        reports = {}
+        for seed in result["seeds"]:
+            seed_config = checkpoint.load_run_config(run_dir / f"seed{seed}")
+            reports[seed] = final_comparison(seed_config, run_dir / f"seed{seed}")
+        result["final_eval"] = {str(k): v for k, v in reports.items()}
+    else:
+        result = train_single(config, run_dir)
+        if result["status"] == "interrupted":
+            print(f"interrupted: checkpoint saved in {run_dir}; continue with resume=true run_dir={run_dir}")
+            (run_dir / "summary.json").write_text(json.dumps(result, indent=2))
+            return result
+        result["final_eval"] = final_comparison(config, run_dir)
+    result["wall_s"] = time.time() - PROCESS_START
+    (run_dir / "summary.json").write_text(json.dumps(result, indent=2, default=float))
+    _plot_curve(run_dir, result)
+    print(f"done in {result['wall_s']:.0f} s; results in {run_dir}")
+    return result
+
+
+def _plot_curve(run_dir: Path, result: dict) -> None:
+    from quadnav_jax.plots import plot_test_curve
+
+    curves = sorted(run_dir.glob("**/test_curve.csv"))
+    rows = []
+    for path in curves:
+        with path.open() as handle:
+            rows.extend({k: (float(v) if k != "seed" else v) for k, v in row.items()} for row in csv.DictReader(handle))
+    if rows:
+        plot_test_curve(rows, run_dir / "test_curve.png", group_key="seed" if "seed" in rows[0] else None)
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except ConfigError as err:
+        sys.exit(f"error: {err}")

@@ -1,0 +1,41 @@
+"""Data parallelism over every device JAX sees, with jax.sharding (not pmap).
+
+Envs, their noise and the replay buffer's env rows are split over a 1-D mesh axis "data";
+network parameters, optimiser state and scalars are replicated. XLA inserts the collectives
+(the replay sample gathers across devices; gradients are computed on the replicated batch).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import jax
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+
+def carry_shardings(carry: Any, num_envs: int, mesh: Mesh) -> Any:
+    """Per leaf: split the leading env axis over "data" where it has one, else replicate."""
+    def spec(leaf):
+        if getattr(leaf, "ndim", 0) >= 1 and leaf.shape[0] == num_envs:
+            return NamedSharding(mesh, PartitionSpec("data"))
+        return NamedSharding(mesh, PartitionSpec())
+
+    return jax.tree_util.tree_map(spec, carry)
+
+
+def shard_for_devices(carry: Any, iteration: Callable, num_envs: int) -> tuple[Any, Callable]:
+    """Place `carry` on all devices and jit `iteration` with donated, stable shardings."""
+    devices = jax.devices()
+    if len(devices) == 1:
+        return carry, jax.jit(iteration, donate_argnums=0)
+    if num_envs % len(devices):
+        raise ValueError(f"num_envs={num_envs} must be a multiple of the {len(devices)} devices")
+    mesh = Mesh(np.asarray(devices), ("data",))
+    shardings = carry_shardings(carry, num_envs, mesh)
+    carry = jax.device_put(carry, shardings)
+    replicated = NamedSharding(mesh, PartitionSpec())
+    # Fixed output shardings: the next call sees exactly the input layout, so nothing recompiles.
+    jitted = jax.jit(iteration, in_shardings=(shardings,), out_shardings=(shardings, replicated),
+                     donate_argnums=0)
+    return carry, jitted

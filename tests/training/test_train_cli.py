@@ -1,0 +1,99 @@
+"""The real `python -m quadnav_jax.train` entry point on a tiny budget, and exact resume."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import jax
+import numpy as np
+import pytest
+
+from quadnav_jax.train import main
+from quadnav_jax.training.checkpoint import load_policy
+
+# Tiny and CPU-sized: the rigid backend compiles in seconds; MJX is covered by the env tests.
+TINY = [
+    "experiment=goalA", "env.physics=rigid", "num_envs=8", "env_steps_per_iteration=2",
+    "updates_per_iteration=2", "batch_size=16", "buffer_size=512", "learning_starts=32",
+    "eval_every_episodes=4", "eval_episodes=2", "final_eval_episodes=3", "env.max_episode_steps=12",
+    "checkpoint_every_iterations=5", "progress_bar=false",
+]
+
+
+@pytest.fixture(scope="module")
+def cli_run(tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("cli") / "run"
+    command = [sys.executable, "-m", "quadnav_jax.train", *TINY, "total_env_steps=320",
+               f"run_dir={run_dir}"]
+    env = dict(os.environ, JAX_PLATFORMS="cpu")
+    result = subprocess.run(command, capture_output=True, text=True, timeout=900, env=env,
+                            cwd=tmp_path_factory.mktemp("cwd"))
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return run_dir, result.stdout
+
+
+def test_cli_writes_every_artifact(cli_run):
+    run_dir, stdout = cli_run
+    for name in ("config.json", "metrics.csv", "test_curve.csv", "test_curve.png", "best.json",
+                 "final_eval.json", "summary.json", "loop_state.json"):
+        assert (run_dir / name).is_file(), name
+    assert any((run_dir / "tensorboard").iterdir())
+    assert any((run_dir / "checkpoints" / "latest").iterdir())
+    assert any((run_dir / "checkpoints" / "best").iterdir())
+    report = json.loads((run_dir / "final_eval.json").read_text())
+    controllers = report["controllers"]
+    assert set(controllers) == {"pid1", "pid2", "straight_line", "agent"}
+    for summary in controllers.values():
+        assert summary["episodes"] == 3
+        assert sum(summary["terminations"].values()) == 3
+    assert "agent" in stdout and "pid1" in stdout  # the comparison table was printed
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["transitions"] == 320 and summary["status"] == "finished"
+
+
+def test_saved_run_is_an_evaluate_controller(cli_run, tmp_path):
+    from quadnav_jax.evaluate import main as evaluate_main
+
+    run_dir, _ = cli_run
+    report = evaluate_main(["experiment=goalA", "env.physics=rigid", "controllers=[pid2,agent]",
+                            f"agent_run={run_dir}", "eval_seed=7", "final_eval_episodes=2",
+                            "env.max_episode_steps=10", f"out={tmp_path}"])
+    assert set(report["controllers"]) == {"pid2", "agent"}
+    params, config = load_policy(run_dir)
+    assert config.env.physics == "rigid"
+    assert jax.tree_util.tree_leaves(params)
+
+
+def test_existing_run_dir_needs_resume(cli_run):
+    from quadnav_jax.config import ConfigError
+
+    run_dir, _ = cli_run
+    with pytest.raises(ConfigError, match="resume=true"):
+        main([*TINY, "total_env_steps=320", f"run_dir={run_dir}"])
+
+
+def _final_actor(run_dir: Path):
+    from quadnav_jax.training import checkpoint
+    from quadnav_jax.training.loop import make_train_fns
+
+    config = checkpoint.load_run_config(run_dir)
+    fns = make_train_fns(config)
+    abstract = jax.eval_shape(fns.init, jax.random.PRNGKey(config.seed))
+    carry, loop = checkpoint.restore_latest(run_dir, abstract)
+    return carry.learner.actor_params, loop
+
+
+def test_resume_equals_uninterrupted_run(tmp_path):
+    budget = ["total_env_steps=256", "final_eval_episodes=2"]
+    straight = tmp_path / "straight"
+    main([*TINY, *budget, f"run_dir={straight}"])
+    split = tmp_path / "split"
+    main([*TINY, "total_env_steps=128", "final_eval_episodes=2", f"run_dir={split}"])
+    main([*TINY, *budget, "resume=true", f"run_dir={split}"])
+    params_a, loop_a = _final_actor(straight)
+    params_b, loop_b = _final_actor(split)
+    assert loop_a["transitions"] == loop_b["transitions"] == 256
+    for a, b in zip(jax.tree_util.tree_leaves(params_a), jax.tree_util.tree_leaves(params_b)):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
