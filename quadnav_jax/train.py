@@ -192,7 +192,10 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
         checkpoint.save_best(run_dir, loop["iteration"], carry.learner.actor_params,
                              dict(summary, episodes=loop["episodes"], transitions=loop["transitions"]))
     log.close()
-    return dict(loop, status=status)
+    seconds = max(loop["train_seconds"], 1e-9)
+    rates = dict(env_steps_per_s=loop["transitions"] / seconds,
+                 updates_per_s=loop["iteration"] * config.updates_per_iteration / seconds)
+    return dict(loop, **rates, status=status)
 
 
 def train_seeds(config: RunConfig, run_dir: Path) -> dict[str, Any]:

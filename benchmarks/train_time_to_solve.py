@@ -1,0 +1,82 @@
+"""Time-to-solve of `python -m quadnav_jax.train`: each configuration in a fresh process, timed
+from process start (compilation included) to the first periodic evaluation at >= 99% success,
+then the final 100-episode comparison. Prints one table row per run.
+
+    python benchmarks/train_time_to_solve.py --runs "preset=gpu" "preset=gpu env.physics=rigid"
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def run_one(overrides: list[str], out_root: Path, timeout: float) -> dict:
+    run_dir = out_root / f"run{len(list(out_root.iterdir()))}"
+    command = [sys.executable, "-m", "quadnav_jax.train", *overrides, f"run_dir={run_dir}",
+               "target_success=0.99", "progress_bar=false"]
+    started = time.time()
+    proc = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+    wall = time.time() - started
+    row = dict(overrides=" ".join(overrides), returncode=proc.returncode, process_wall_s=wall)
+    summary_path = run_dir / "summary.json"
+    if proc.returncode != 0 or not summary_path.exists():
+        row["error"] = (proc.stdout + proc.stderr)[-2000:]
+        return row
+    summary = json.loads(summary_path.read_text())
+    agent = summary["final_eval"]["controllers"]["agent"]
+    pid = {k: summary["final_eval"]["controllers"].get(k, {}).get("battery_used_mean") for k in ("pid1", "pid2")}
+    row.update(
+        time_to_solve_s=summary.get("time_to_solve_s"),
+        status=summary["status"],
+        transitions=summary["transitions"],
+        env_steps_per_s=summary["env_steps_per_s"],
+        updates_per_s=summary["updates_per_s"],
+        final_success=agent["success_rate"],
+        final_battery=agent["battery_used_mean"],
+        battery_ratio_to_straight_line=agent.get("battery_ratio_to_reference"),
+        pid1_battery=pid["pid1"], pid2_battery=pid["pid2"],
+    )
+    return row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--runs", nargs="+", default=["preset=gpu"],
+                        help="one quoted override string per run")
+    parser.add_argument("--out", default="", help="folder for the runs (default: a temp dir)")
+    parser.add_argument("--timeout", type=float, default=900)
+    parser.add_argument("--json", default="", help="write the rows to this file")
+    args = parser.parse_args()
+    import jax
+
+    out_root = Path(args.out or tempfile.mkdtemp(prefix="time_to_solve_"))
+    out_root.mkdir(parents=True, exist_ok=True)
+    print(f"jax {jax.__version__}, devices {jax.devices()}, {time.strftime('%Y-%m-%d %H:%M')}")
+    rows = []
+    for spec in args.runs:
+        row = run_one(shlex.split(spec), out_root, args.timeout)
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=2))
+    print("\nrun | solve s | wall s | transitions | env steps/s | updates/s | success | battery | /straight | pid1 | pid2")
+    for r in rows:
+        if "error" in r:
+            print(f"{r['overrides']} | FAILED rc={r['returncode']}")
+            continue
+        fmt = lambda v, d=1: "-" if v is None else f"{v:.{d}f}"  # noqa: E731
+        print(f"{r['overrides']} | {fmt(r['time_to_solve_s'])} | {fmt(r['process_wall_s'])} | {r['transitions']} | "
+              f"{fmt(r['env_steps_per_s'], 0)} | {fmt(r['updates_per_s'], 0)} | {fmt(r['final_success'], 2)} | "
+              f"{fmt(r['final_battery'])} | {fmt(r['battery_ratio_to_straight_line'], 3)} | "
+              f"{fmt(r['pid1_battery'])} | {fmt(r['pid2_battery'])}")
+
+
+if __name__ == "__main__":
+    main()
