@@ -90,6 +90,8 @@ def main(argv: list[str] | None = None) -> list[dict]:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--time-budget", type=float, default=float("inf"),
                         help="seconds; measurements not started by then are skipped")
+    parser.add_argument("--largest-first", action="store_true",
+                        help="measure the largest batch first (with --time-budget: keep the big ones)")
     parser.add_argument("--json", default="", help="also write the rows to this JSON file")
     args = parser.parse_args(argv)
 
@@ -97,7 +99,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     budget = Budget(args.time_budget)
     envs = {name: QuadNavEnv(EnvConfig(physics=name)) for name in args.backends.split(",")}
     rows = []
-    for batch in parse_ints(args.batch_sizes):
+    for batch in sorted(parse_ints(args.batch_sizes), reverse=args.largest_first):
         for name, env in envs.items():
             row = dict(backend=name, batch=batch, substeps=env.substeps)
             # Calibration starts at 8 bare steps or 1 env step (= env.substeps physics steps).
@@ -123,7 +125,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     print_table(
         ["backend", "batch", "bare steps/s", "env steps/s", "env substeps/s", "env/bare",
          "compile s (bare, env)", "cpu/wall (bare, env)"],
-        [_table_row(row) for row in rows],
+        [_table_row(row) for row in sorted(rows, key=lambda r: (r["batch"], r["backend"]))],
     )
     print("\nenv substeps/s = env steps/s x substeps (%s); env/bare = env substeps/s / bare steps/s"
           % ", ".join(f"{n}: {e.substeps}" for n, e in envs.items()))

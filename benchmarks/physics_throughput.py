@@ -147,6 +147,8 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--time-budget", type=float, default=float("inf"),
                         help="seconds; measurements not started by then are skipped")
+    parser.add_argument("--largest-first", action="store_true",
+                        help="measure the largest batch first (with --time-budget: keep the big ones)")
     parser.add_argument("--no-casadi-stub", action="store_true",
                         help="skip crazyflow instead of stubbing a missing casadi")
     parser.add_argument("--json", default="")
@@ -169,7 +171,7 @@ def main(argv: list[str] | None = None) -> dict:
     envs = {name: QuadNavEnv(EnvConfig(physics=name)) for name in ("mjx", "rigid")}
     results: dict[str, dict[int, object]] = {case: {} for case in cases}
 
-    for batch in batches:
+    for batch in sorted(batches, reverse=args.largest_first):
         ours = our_cases(batch, envs)
         for case in cases:
             if budget.spent():

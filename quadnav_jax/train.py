@@ -129,7 +129,11 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
             started = time.time()
             carry, metrics = iteration(carry)
             metrics = jax.device_get(metrics)
-            loop["train_seconds"] += time.time() - started
+            if loop["iteration"] > 0 or config.resume:  # the first call compiles: not a rate
+                loop["train_seconds"] += time.time() - started
+                loop["timed_iterations"] = loop.get("timed_iterations", 0) + 1
+            else:
+                loop["first_iteration_s"] = time.time() - started
             loop["iteration"] += 1
             loop["transitions"] += fns.transitions_per_iteration
             finished = int(metrics["episodes"])
@@ -193,8 +197,9 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
                              dict(summary, episodes=loop["episodes"], transitions=loop["transitions"]))
     log.close()
     seconds = max(loop["train_seconds"], 1e-9)
-    rates = dict(env_steps_per_s=loop["transitions"] / seconds,
-                 updates_per_s=loop["iteration"] * config.updates_per_iteration / seconds)
+    timed = loop.get("timed_iterations", 0)
+    rates = dict(env_steps_per_s=timed * fns.transitions_per_iteration / seconds,
+                 updates_per_s=timed * config.updates_per_iteration / seconds)
     return dict(loop, **rates, status=status)
 
 

@@ -7,4 +7,4 @@ batch_size: 4096
 buffer_size: 2000000
 learning_starts: 20000
 total_env_steps: 4000000
-eval_every_episodes: 20000
+eval_every_episodes: 10000

@@ -35,7 +35,8 @@ from quadnav_jax.differentiable.rollout import (
     OpenLoopPlan,
     RolloutCostConfig,
     make_open_loop_controller,
-    mean_cost,
+    jitted_update,
+    make_objective,
 )
 from quadnav_jax.envs.battery import battery_drain
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
@@ -64,7 +65,7 @@ def straight_line_plan(env_config: EnvConfig, goal: Any, num_steps: int, scale: 
 @functools.lru_cache(maxsize=8)
 def open_loop_objective(env: QuadNavEnv, num_steps: int):
     """Jitted `(plan, states, keys, horizon, cost_config) -> ((mean cost, RolloutResult), grad)`."""
-    objective = mean_cost(env, make_open_loop_controller(), num_steps)
+    objective = make_objective(env, make_open_loop_controller(), num_steps)
     return jax.jit(jax.value_and_grad(objective, has_aux=True))
 
 
@@ -82,8 +83,8 @@ class LowerBoundResult:
 def optimise_plan(env_config: EnvConfig, num_steps: int | None = None, iterations: int = 300,
                   lr: float = 0.05, margin: float = 0.1, miss_penalty: float = 20.0,
                   temperature: tuple[float, float] = (0.1, 0.02), log_every: int = 0) -> LowerBoundResult:
-    """Adam on the raw open-loop commands from the nominal start of `env_config` (its first goal).
-    Keeps the plan with the least battery among those that arrive (hard) within radius - margin."""
+    """The least-battery open-loop plan from the nominal start of `env_config` to its first goal,
+    starting from the straight line (flight model, see `optimise_open_loop`)."""
     config = nominal_config(env_config)
     goal = config.goals[0]
     if num_steps is None:  # the straight line's duration plus room for take-off and braking
@@ -91,32 +92,43 @@ def optimise_plan(env_config: EnvConfig, num_steps: int | None = None, iteration
                                   / config.control_period)) + 8
     env = flight_env(config)
     states = batched_reset(env)(jax.random.split(jax.random.PRNGKey(0), 1))
-    keys = jax.random.split(jax.random.PRNGKey(1), 1)
-    objective = open_loop_objective(env, num_steps)
     plan = straight_line_plan(config, goal, num_steps)
+    return optimise_open_loop(env, states, plan, iterations, lr, margin, miss_penalty, temperature, log_every)
+
+
+def optimise_open_loop(env: QuadNavEnv, states: Any, plan: OpenLoopPlan, iterations: int, lr: float = 0.05,
+                       margin: float = 0.1, miss_penalty: float = 20.0,
+                       temperature: tuple[float, float] = (0.1, 0.02), log_every: int = 0) -> LowerBoundResult:
+    """Adam on `plan` from `states` (a batch of one) against soft battery + reach penalty, arrival
+    asked within `env.config.goal_radius - margin`, the arrival width annealed geometrically from
+    temperature[0] to temperature[1]. Keeps the plan with the least battery among those that
+    arrive (hard) within that radius."""
+    num_steps = int(plan.raw_commands.shape[0])
+    keys = jax.random.split(jax.random.PRNGKey(1), 1)  # unused by the open-loop controller
+    objective = open_loop_objective(env, num_steps)
     optimiser = optax.apply_if_finite(optax.adam(lr), max_consecutive_errors=5)
     opt_state = optimiser.init(plan)
+    apply_update = jitted_update(optimiser)
+    radius = env.config.goal_radius - margin
     best, history = None, []
     for iteration in range(iterations + 1):
         fraction = iteration / max(iterations, 1)
         tau = temperature[0] * (temperature[1] / temperature[0]) ** fraction
-        cost_config = RolloutCostConfig(miss_penalty=miss_penalty, reach_temperature=tau,
-                                        goal_radius=config.goal_radius - margin)
+        cost_config = RolloutCostConfig(miss_penalty=miss_penalty, reach_temperature=tau, goal_radius=radius)
         (cost, result), grad = objective(plan, states, keys, num_steps, cost_config)
         battery, reached = float(result.battery_used[0]), bool(result.reached[0])
         if reached and (best is None or battery < best.battery_used):
             best = LowerBoundResult(battery_used=battery, plan=plan, position=np.asarray(result.position[0]),
                                     steps_to_goal=int(result.steps_to_goal[0]), history=[])
         row = {"iteration": iteration, "cost": float(cost), "battery_used": battery, "reached": reached,
-               "steps_to_goal": int(result.steps_to_goal[0]), "final_distance": float(result.final_distance[0]),
+               "steps_to_goal": int(result.steps_to_goal[0]), "min_distance": float(result.min_distance[0]),
                "grad_norm": float(optax.tree.norm(grad)), "temperature": tau}
         history.append(row)
         if log_every and iteration % log_every == 0:
             print("  ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()),
                   flush=True)
         if iteration < iterations:
-            updates, opt_state = optimiser.update(grad, opt_state, plan)
-            plan = optax.apply_updates(plan, updates)
+            plan, opt_state = apply_update(grad, opt_state, plan)
     if best is None:
         raise RuntimeError(f"no plan of {num_steps} steps reached the goal in {iterations} iterations; "
                            "raise the miss penalty, the iterations or num_steps")

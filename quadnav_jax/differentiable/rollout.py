@@ -26,6 +26,7 @@ from typing import Any, Callable
 
 import jax
 import jax.numpy as jnp
+import optax
 from flax import struct
 
 from quadnav_jax.control.baselines import Controller
@@ -127,8 +128,8 @@ def batched_rollout(env: QuadNavEnv, controller: Controller, params: Any, states
     return jax.vmap(episode)(states, keys)
 
 
-def mean_cost(env: QuadNavEnv, controller: Controller, num_steps: int,
-              transform: Callable[[Any], Any] = lambda p: p) -> Callable[..., tuple[jnp.ndarray, RolloutResult]]:
+def make_objective(env: QuadNavEnv, controller: Controller, num_steps: int,
+                   transform: Callable[[Any], Any] = lambda p: p) -> Callable[..., tuple[jnp.ndarray, RolloutResult]]:
     """`f(raw_params, states, keys, horizon, cost_config) -> (mean cost, RolloutResult)`, the
     objective of the optimisers; `transform` maps unconstrained parameters to controller ones
     (e.g. log-gains -> gains)."""
@@ -139,6 +140,18 @@ def mean_cost(env: QuadNavEnv, controller: Controller, num_steps: int,
         return jnp.mean(result.cost), result
 
     return objective
+
+
+def jitted_update(optimiser: optax.GradientTransformation) -> Callable[[Any, Any, Any], tuple[Any, Any]]:
+    """`(grad, opt_state, params) -> (params, opt_state)` compiled once: an eager optax update is
+    dozens of dispatches (and `apply_if_finite`'s cond compiles on every eager call)."""
+
+    @jax.jit
+    def update(grad, opt_state, params):
+        updates, opt_state = optimiser.update(grad, opt_state, params)
+        return optax.apply_updates(params, updates), opt_state
+
+    return update
 
 
 @struct.dataclass

@@ -28,7 +28,12 @@ import optax
 from quadnav_jax.config import EnvConfig
 from quadnav_jax.control.baselines import PID1, PID2, PIDGains, make_pid_controller, pid_gains
 from quadnav_jax.differentiable.flight import batched_reset, flight_env, goal_config
-from quadnav_jax.differentiable.rollout import RolloutCostConfig, RolloutResult, mean_cost
+from quadnav_jax.differentiable.rollout import (
+    RolloutCostConfig,
+    RolloutResult,
+    jitted_update,
+    make_objective,
+)
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
 
 GAIN_NAMES = ("kp_xy", "kp_z", "kd_xy", "kd_z")
@@ -63,7 +68,7 @@ def pid_objective(env: QuadNavEnv, num_steps: int):
     d cost / d log_gains)`, compiled once per (env, num_steps, batch size)."""
     controller = make_pid_controller(gains_from_log(jnp.zeros(4)), env.velocity_limit,
                                      env.config.control_period)
-    objective = mean_cost(env, controller, num_steps, transform=gains_from_log)
+    objective = make_objective(env, controller, num_steps, transform=gains_from_log)
     return jax.jit(jax.value_and_grad(objective, has_aux=True))
 
 
@@ -118,6 +123,7 @@ def tune_pid_gains(env_config: EnvConfig, init_gains: Mapping[str, float], num_e
     # A non-finite gradient (it should not happen in the flight model) skips the step.
     optimiser = optax.apply_if_finite(optax.adam(lr), max_consecutive_errors=5)
     opt_state = optimiser.init(theta)
+    apply_update = jitted_update(optimiser)
     history = []
     for iteration in range(iterations):
         key, batch_key = jax.random.split(key)
@@ -129,8 +135,7 @@ def tune_pid_gains(env_config: EnvConfig, init_gains: Mapping[str, float], num_e
         if log_every and iteration % log_every == 0:
             print("  ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
                             for k, v in row.items()), flush=True)
-        updates, opt_state = optimiser.update(grad, opt_state, theta)
-        theta = optax.apply_updates(theta, updates)
+        theta, opt_state = apply_update(grad, opt_state, theta)
     return gains_dict(theta), history
 
 

@@ -14,7 +14,11 @@ from brax.envs.base import State
 
 from quadnav_jax.config import ConfigError, EnvConfig
 from quadnav_jax.differentiable.flight import contact_free_model_path, flight_config, goal_config
-from quadnav_jax.differentiable.lower_bound import straight_line_plan, straight_line_reference
+from quadnav_jax.differentiable.lower_bound import (
+    optimise_open_loop,
+    straight_line_plan,
+    straight_line_reference,
+)
 from quadnav_jax.differentiable.rollout import (
     OpenLoopPlan,
     RolloutCostConfig,
@@ -145,3 +149,17 @@ def test_goal_presets_and_straight_line_reference():
         assert abs(straight_line_reference(config, config.goals[0]) - expected) < 0.05
     plan = straight_line_plan(goal_config("A"), (-10.0, 10.0, 3.0), 4)
     np.testing.assert_allclose(np.tanh(np.asarray(plan.raw_commands[0])), [-0.95, 0.95, 0.285], rtol=1e-5)
+
+
+def test_open_loop_optimiser_finds_the_known_optimum_of_the_point_mass(point_mass):
+    """2 m to go, arrival within 0.5 - 0.1 m, at most 1 m/s, 0.25 s steps: at least 7 steps, and by
+    convexity of eq. 3 the cheapest 7-step plan is the constant 1.6 / 1.75 m/s, 7 x drain(0.914)."""
+    env = point_mass.env
+    states = jax.vmap(env.reset)(jnp.asarray([point_mass.start]))
+    plan = OpenLoopPlan(jnp.tile(jnp.array([np.arctanh(0.5), 0.0, 0.0], jnp.float32), (12, 1)))
+    best = optimise_open_loop(env, states, plan, iterations=150, lr=0.1, margin=0.1, miss_penalty=20.0)
+    optimum = 7 * float(battery_drain(jnp.array([1.6 / 1.75, 0.0, 0.0])))
+    print(f"\npoint mass: best {best.battery_used:.4f} in {best.steps_to_goal} steps, optimum {optimum:.4f}")
+    assert best.steps_to_goal == 7
+    assert optimum <= best.battery_used < 1.01 * optimum
+    assert not best.history[0]["reached"] and best.history[-1]["reached"]

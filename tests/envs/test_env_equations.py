@@ -6,7 +6,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from envs_test_utils import numpy_battery_drain, numpy_reward
+from envs_test_utils import numpy_battery_drain, numpy_reward, numpy_step_drain
 from quadnav_jax.envs import battery_drain
 from quadnav_jax.envs.quadnav_env import RUNNING
 
@@ -45,7 +45,7 @@ def test_env_step_battery_and_reward_match_numpy(nominal):
         state = nominal.step(state, jnp.asarray(action, jnp.float32))
         metrics = state.metrics
         assert int(metrics["termination"]) == RUNNING
-        drain = numpy_battery_drain(np.asarray(metrics["mean_abs_velocity"]))
+        drain = numpy_step_drain(env.config, metrics)
         np.testing.assert_allclose(float(metrics["battery_drain"]), drain, rtol=1e-5)
         np.testing.assert_allclose(battery - float(state.obs[6]), drain, rtol=1e-4)
         used += drain

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from envs_test_utils import BATCH_EPISODE_STEPS, numpy_battery_drain, numpy_reward, place
+from envs_test_utils import BATCH_EPISODE_STEPS, numpy_reward, numpy_step_drain, place
 from quadnav_jax.envs.quadnav_env import (
     BATTERY_EMPTY,
     CRASH,
@@ -33,12 +33,12 @@ def _fly(sim, state, action, max_steps):
     raise AssertionError(f"no episode end in {max_steps} steps: {TERMINATION_NAMES[int(state.metrics['termination'])]}")
 
 
-def _assert_end(state, previous, reason, *, reached=False, crashed=False, out_of_bounds=False):
+def _assert_end(config, state, previous, reason, *, reached=False, crashed=False, out_of_bounds=False):
     assert TERMINATION_NAMES[int(state.metrics["termination"])] == TERMINATION_NAMES[reason]
     assert float(state.done) == 1.0
     # Only the time limit is a truncation; every other end is a terminal (no bootstrap).
     assert float(state.info["truncation"]) == float(reason == TIME_LIMIT)
-    drain = numpy_battery_drain(np.asarray(state.metrics["mean_abs_velocity"]))
+    drain = numpy_step_drain(config, state.metrics)
     expected = numpy_reward(previous.obs[:3], state.obs[:3], state.obs[3:6], drain, reached=reached,
                             crashed_or_empty=crashed, out_of_bounds=out_of_bounds)
     np.testing.assert_allclose(float(state.reward), expected, atol=1e-4)
@@ -55,7 +55,7 @@ def test_crash_is_ground_contact_after_take_off(nominal):
     state = place(nominal.env, state, (0.0, 0.0, 0.7), velocity=(0.0, 0.0, -6.0))
     state, previous, steps = _fly(nominal, state, ZERO, 2)
     assert steps == 1
-    _assert_end(state, previous, CRASH, crashed=True)
+    _assert_end(nominal.env.config, state, previous, CRASH, crashed=True)
 
 
 def test_sitting_on_the_floor_before_take_off_is_no_crash(nominal):
@@ -70,7 +70,7 @@ def test_unstable_from_a_large_initial_tilt(nominal):
     assert nominal.env.config.tilt_limit == 1.0
     state = place(nominal.env, nominal.reset(KEY), (0.0, 0.0, 2.0), rpy=(1.2, 0.0, 0.0))
     state, previous, steps = _fly(nominal, state, ZERO, 1)
-    _assert_end(state, previous, UNSTABLE, crashed=True)
+    _assert_end(nominal.env.config, state, previous, UNSTABLE, crashed=True)
 
 
 @pytest.mark.parametrize("position, velocity, action", [
@@ -81,7 +81,7 @@ def test_unstable_from_a_large_initial_tilt(nominal):
 def test_out_of_bounds_walls(nominal, position, velocity, action):
     state = place(nominal.env, nominal.reset(KEY), position, velocity=velocity)
     state, previous, _ = _fly(nominal, state, action, 3)
-    _assert_end(state, previous, OUT_OF_BOUNDS, out_of_bounds=True)
+    _assert_end(nominal.env.config, state, previous, OUT_OF_BOUNDS, out_of_bounds=True)
 
 
 def test_out_of_bounds_through_the_ceiling(nominal):
@@ -89,14 +89,14 @@ def test_out_of_bounds_through_the_ceiling(nominal):
     state, previous, steps = _fly(nominal, nominal.reset(KEY), [0, 0, 1], 40)
     assert float(state.obs[2]) > nominal.env.config.arena_z_max
     assert 18 <= steps <= 24
-    _assert_end(state, previous, OUT_OF_BOUNDS, out_of_bounds=True)
+    _assert_end(nominal.env.config, state, previous, OUT_OF_BOUNDS, out_of_bounds=True)
 
 
 def test_empty_battery(small_battery):
     state, previous, steps = _fly(small_battery, small_battery.reset(KEY), ZERO, 10)
     assert steps == 3  # 2 x 1.83 < 5 < 3 x 1.83
     assert float(state.obs[6]) <= 0
-    _assert_end(state, previous, BATTERY_EMPTY, crashed=True)
+    _assert_end(small_battery.env.config, state, previous, BATTERY_EMPTY, crashed=True)
 
 
 def test_goal_reached(nominal):
@@ -104,7 +104,7 @@ def test_goal_reached(nominal):
     state = place(nominal.env, nominal.reset(KEY), goal - np.array([0.0, 0.0, 0.3]))
     state, previous, steps = _fly(nominal, state, ZERO, 1)
     assert float(state.metrics["distance"]) < nominal.env.config.goal_radius
-    _assert_end(state, previous, SUCCESS, reached=True)
+    _assert_end(nominal.env.config, state, previous, SUCCESS, reached=True)
     assert float(state.metrics["success"]) == 1.0
 
 
@@ -123,7 +123,7 @@ def test_time_limit_is_a_truncation(batch):
     # No penalty or bonus: the reward is progress and battery only (eq. 4), from the final obs.
     final = np.asarray(state.info["final_obs"])
     for i in range(batch.size):
-        drain = numpy_battery_drain(np.asarray(state.metrics["mean_abs_velocity"][i]))
+        drain = numpy_step_drain(batch.env.config, jax.tree_util.tree_map(lambda x: x[i], state.metrics))
         expected = numpy_reward(previous.obs[i, :3], final[i, :3], final[i, 3:6], drain,
                                 reached=False, crashed_or_empty=False)
         np.testing.assert_allclose(float(state.reward[i]), expected, atol=1e-4)

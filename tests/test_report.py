@@ -1,0 +1,171 @@
+"""`python -m quadnav_jax.report` on run folders written by real (tiny, rigid-physics) training runs.
+
+One module-scoped pair of runs: a goalA_nobattery seed (the Python training loop) and two goalA
+seeds trained together (vmapped) and evaluated beside that no-battery agent. Together about
+1.5 minutes on 2 CPU cores; the aggregation rules are tested on hand-made episodes.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from quadnav_jax import report
+
+TINY = [
+    "env.physics=rigid", "num_envs=8", "env_steps_per_iteration=2", "updates_per_iteration=2",
+    "batch_size=16", "buffer_size=512", "learning_starts=32", "eval_every_episodes=4",
+    "eval_episodes=2", "final_eval_episodes=3", "env.max_episode_steps=12", "progress_bar=false",
+    "total_env_steps=96",
+]
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def runs_root(tmp_path_factory) -> Path:
+    from quadnav_jax.train import main as train_main
+
+    root = tmp_path_factory.mktemp("runs")
+    train_main(["experiment=goalA_nobattery", *TINY, f"run_dir={root / 'nobattery'}"])
+    train_main(["experiment=goalA", "num_seeds=2", *TINY, f"run_dir={root / 'goalA'}",
+                f"nobattery_run={root / 'nobattery'}"])
+    return root
+
+
+@pytest.fixture(scope="module")
+def reported(runs_root, tmp_path_factory):
+    out = tmp_path_factory.mktemp("results")
+    extras = tmp_path_factory.mktemp("extras")
+    # Files in the schema the differentiable tools write (quadnav_jax/differentiable/).
+    (extras / "lower_bound_goalA.json").write_text(json.dumps({
+        "goal": "A", "lower_bound": 131.25, "flight_model_battery": 130.0, "analytic_straight_line": 139.5,
+        "straight_line_controller": 141.0, "real_env": {"lower_bound": {"success": True, "battery_used": 131.25}}}))
+    (extras / "pid_tuned_goalA.json").write_text(json.dumps({
+        "kp": [0.5, 0.5, 0.3], "ki": [0, 0, 0], "kd": [0.3, 0.3, 0.2], "init": {"name": "pid2"},
+        "settings": {"eval_episodes": 100},
+        "evaluation": {"pid2": {"success_rate": 0.8, "battery_used_mean": 170.0, "battery_used_successful_mean": 160.0},
+                       "pid_tuned": {"success_rate": 0.95, "battery_used_mean": 150.0,
+                                     "battery_used_successful_mean": 145.0}}}))
+    (extras / "lower_bound_goalB.json").write_text("{not json")  # unreadable: reported, no crash
+    argv = ["--runs", str(runs_root), "--out", str(out), "--extras", str(extras)]
+    results = report.main(argv)
+    return results, out, argv
+
+
+def test_runs_are_grouped_by_experiment_and_seed(reported):
+    results, _, _ = reported
+    experiments = results["experiments"]
+    assert experiments["goalA"]["seeds"] == [0, 1]
+    assert experiments["goalA_nobattery"]["seeds"] == [0]
+    for name in ("goalB", "multigoal4", "anygoal"):
+        assert experiments[name] == {"status": "not run"}
+    goal_a = experiments["goalA"]
+    assert set(goal_a["controllers"]) == {"pid1", "pid2", "straight_line", "agent", "nobattery"}
+    success = goal_a["controllers"]["agent"]["success_rate"]
+    assert success["n_seeds"] == 2 and set(success["per_seed"]) == {"0", "1"}
+    assert success["interval"] == "95% bootstrap over seeds"
+    assert 0.0 <= success["ci95"][0] <= success["mean"] <= success["ci95"][1] <= 1.0
+    # One seed: the success interval is Wilson over its 3 episodes.
+    single = experiments["goalA_nobattery"]["controllers"]["agent"]["success_rate"]
+    assert single["interval"].startswith("95% Wilson") and single["ci95"][1] > 0.5
+    assert {"pid1_vs_agent", "pid2_vs_agent", "nobattery_vs_agent"} <= set(goal_a["ratios"])
+
+
+def test_files_record_their_command(reported):
+    results, out, argv = reported
+    command = "python -m quadnav_jax.report " + " ".join(argv)
+    written = json.loads((out / "results.json").read_text())
+    assert written["command"] == command and written["experiments"]["goalB"]["status"] == "not run"
+    table = (out / "results_table.md").read_text()
+    assert f"`{command}`" in table
+    for name in ("fig2_test_curve_goalA.png", "fig2_test_curve_goalA_nobattery.png",
+                 "fig3_trajectories_goalA.png", "fig5_battery_constraint_goalA.png",
+                 "fig6_agent_vs_pid_goalA.png"):
+        path = out / name
+        assert path.read_bytes()[:8] == PNG_MAGIC, name
+        with Image.open(path) as image:
+            assert image.text["Command"] == command, name
+        assert written["figures"][name]["command"] == command
+        assert f"]({name})" in table  # linked, with a caption, from the markdown
+    for missing in ("fig4_trajectories_goalB.png", "fig7_test_curve_multigoal4.png"):
+        assert not (out / missing).exists()
+        assert any(line.startswith(f"{missing}: not run") for line in written["missing_figures"])
+
+
+def test_table_sets_the_paper_beside_ours(reported):
+    results, out, _ = reported
+    table = (out / "results_table.md").read_text()
+    rows = {(r[0], r[1]): r for r in report.paper_rows(results)}
+    assert rows[("Goal A [-10, 10, 3]", "agent success rate")][2] == "100%"
+    assert rows[("Goal B [5, -10, 2]", "agent success rate")][3] == "not run"
+    assert rows[("PID1 vs agent, goal A", "PID1 battery / agent battery")][2] == "1.365"
+    for number in ("128.957", "126.516", "156.98"):
+        assert number in table
+    # The extras: a lower bound and tuned gains read from their files, an unreadable file survived.
+    assert "131.2" in table and "95%, 145.0" in table
+    assert results["extras"]["lower_bound_goalB"]["status"] == "unreadable"
+    assert results["extras"]["pid_tuned_goalB"]["status"] == "not found"
+    assert "## goalB\n\nnot run" in table
+
+
+def test_unfinished_and_duplicate_runs_are_warned_about(runs_root, tmp_path):
+    root = tmp_path / "runs"
+    shutil.copytree(runs_root / "goalA" / "seed0", root / "a", ignore=shutil.ignore_patterns("checkpoints"))
+    shutil.copytree(runs_root / "goalA" / "seed0", root / "b", ignore=shutil.ignore_patterns("checkpoints"))
+    (root / "unfinished").mkdir()
+    shutil.copy(runs_root / "goalA" / "seed0" / "config.json", root / "unfinished")
+    results = report.report(root, tmp_path / "out", tmp_path / "no_extras", figures=False)
+    assert results["experiments"]["goalA"]["seeds"] == [0]
+    assert any("two runs" in w for w in results["warnings"])
+    assert any("unfinished" in w and "no final_eval.json" in w for w in results["warnings"])
+    assert (tmp_path / "out" / "results_table.md").is_file()
+
+
+def test_an_empty_folder_reports_every_experiment_as_not_run(tmp_path):
+    results = report.main(["--runs", str(tmp_path), "--out", str(tmp_path / "out")])
+    assert all(e == {"status": "not run"} for e in results["experiments"].values())
+    assert results["figures"] == {}
+    with pytest.raises(FileNotFoundError):
+        report.main(["--runs", str(tmp_path / "absent"), "--out", str(tmp_path / "out")])
+
+
+def _run(seed: int, battery: dict, success: dict) -> report.SeedRun:
+    controllers = {}
+    for name in battery:
+        ok = np.asarray(success[name], bool)
+        used = np.asarray(battery[name], float)
+        controllers[name] = {"success_rate": ok.mean(), "episodes": ok.size,
+                             "battery_used_mean": used[ok].mean() if ok.any() else None}
+    run = report.SeedRun(name="goalA", seed=seed, run_dir=Path("."), config={},
+                         final_eval={"controllers": controllers})
+    run._episodes = {n: {"battery_used": np.asarray(battery[n], float), "success": np.asarray(success[n], bool)}
+                     for n in battery}
+    return run
+
+
+def test_battery_ratios_are_paired_on_common_successes():
+    run = _run(0, {"pid1": [150.0, 300.0, 160.0], "agent": [100.0, 100.0, 999.0]},
+               {"pid1": [True, True, True], "agent": [True, True, False]})
+    ratio, method = report.paired_battery_ratio(run, "pid1", "agent")
+    assert ratio == pytest.approx((150 + 300) / 200) and method.startswith("paired")
+    run._episodes = {}  # no trajectories file: the summary means, each over its own successes
+    ratio, method = report.paired_battery_ratio(run, "pid1", "agent")
+    assert ratio == pytest.approx(np.mean([150, 300, 160]) / 100) and "summary" in method
+    none = _run(1, {"pid1": [1.0], "agent": [1.0]}, {"pid1": [False], "agent": [True]})
+    assert report.paired_battery_ratio(none, "pid1", "agent")[0] is None
+
+
+def test_seed_statistic():
+    stat = report.seed_statistic({0: 0.5, 1: 1.0, 2: None})
+    assert stat["n_seeds"] == 2 and stat["mean"] == pytest.approx(0.75)
+    assert 0.5 <= stat["ci95"][0] <= stat["ci95"][1] <= 1.0
+    assert report.format_statistic(stat, percent=True).startswith("75% [")
+    one = report.seed_statistic({3: 0.9}, single_seed_interval=[0.6, 0.98], single_seed_method="wilson")
+    assert one["mean"] == 0.9 and one["ci95"] == [0.6, 0.98] and one["interval"] == "wilson"
+    assert report.seed_statistic({0: None})["mean"] is None
+    assert report.format_statistic(report.seed_statistic({})) == "-"
