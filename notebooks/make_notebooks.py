@@ -114,8 +114,9 @@ EVAL_DIR = Path(RUN_DIR) / "notebook_eval"
 report = evaluate(["experiment=goalA", "controllers=[agent,straight_line]", f"agent_run={RUN_DIR}",
                    "eval_seed=2024", f"out={EVAL_DIR}", *common])
 agent = report["controllers"]["agent"]
-print(f"agent: success {agent['success_rate']:.0%} of {agent['episodes']} episodes, "
-      f"battery used {agent['battery_used_mean']} (successful episodes)")'''),
+battery = agent["battery_used_mean"]  # None where no episode reached the goal
+print(f"agent: success {agent['success_rate']:.0%} of {agent['episodes']} episodes, battery used "
+      + (f"{battery:.1f} on average over the successful ones" if battery is not None else "-"))'''),
         new_markdown_cell("## Trajectories (the paper's Figs. 3-4)\n\nIsometric and top view of the first "
                           "episodes, then height, speed command and battery of the first episode over time."),
         new_code_cell('''\

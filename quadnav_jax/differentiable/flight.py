@@ -17,9 +17,11 @@ import functools
 import hashlib
 import tempfile
 from pathlib import Path
+from typing import Callable
 
 import jax
 import mujoco
+from brax.envs.base import State
 
 from quadnav_jax.config import GOAL_A, GOAL_B, ConfigError, EnvConfig, replace
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
@@ -60,7 +62,7 @@ def flight_env(env_config: EnvConfig) -> QuadNavEnv:
 
 
 @functools.lru_cache(maxsize=8)
-def batched_reset(env: QuadNavEnv):
+def batched_reset(env: QuadNavEnv) -> Callable[[jax.Array], State]:
     """`jit(vmap(env.reset))`, compiled once per env."""
     return jax.jit(jax.vmap(env.reset))
 

@@ -21,7 +21,7 @@ import json
 import math
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import jax
 import jax.numpy as jnp
@@ -63,7 +63,7 @@ def straight_line_plan(env_config: EnvConfig, goal: Any, num_steps: int, scale: 
 
 
 @functools.lru_cache(maxsize=8)
-def open_loop_objective(env: QuadNavEnv, num_steps: int):
+def open_loop_objective(env: QuadNavEnv, num_steps: int) -> Callable[..., Any]:
     """Jitted `(plan, states, keys, horizon, cost_config) -> ((mean cost, RolloutResult), grad)`."""
     objective = make_objective(env, make_open_loop_controller(), num_steps)
     return jax.jit(jax.value_and_grad(objective, has_aux=True))

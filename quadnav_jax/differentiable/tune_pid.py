@@ -18,7 +18,7 @@ import functools
 import json
 import time
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import jax
 import jax.numpy as jnp
@@ -63,7 +63,7 @@ def gains_dict(log_gains_: jnp.ndarray) -> dict[str, float]:
 
 
 @functools.lru_cache(maxsize=8)
-def pid_objective(env: QuadNavEnv, num_steps: int):
+def pid_objective(env: QuadNavEnv, num_steps: int) -> Callable[..., Any]:
     """Jitted `(log_gains, states, keys, horizon, cost_config) -> ((mean cost, RolloutResult),
     d cost / d log_gains)`, compiled once per (env, num_steps, batch size)."""
     controller = make_pid_controller(gains_from_log(jnp.zeros(4)), env.velocity_limit,
@@ -175,9 +175,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--out", default=None, help="output JSON (default results/pid_tuned_goal<G>.json)")
     parser.add_argument("--init", default="pid2", choices=sorted(INITIAL_GAINS), help="initial gains")
     parser.add_argument("--episodes", type=int, default=16, help="noisy episodes per iteration")
-    parser.add_argument("--horizon", type=int, default=100, help="control steps per episode")
-    parser.add_argument("--iterations", type=int, default=60, help="Adam steps")
-    parser.add_argument("--lr", type=float, default=0.05, help="Adam learning rate on log-gains")
+    parser.add_argument("--horizon", type=int, default=90, help="control steps per episode")
+    parser.add_argument("--iterations", type=int, default=40, help="Adam steps")
+    parser.add_argument("--lr", type=float, default=0.1, help="Adam learning rate on log-gains")
     parser.add_argument("--miss-penalty", type=float, default=10.0, help="battery units per metre missed")
     parser.add_argument("--eval-episodes", type=int, default=100, help="held-out real-env episodes")
     parser.add_argument("--seed", type=int, default=0)

@@ -54,6 +54,8 @@ def _check_model_fits(model: mujoco.MjModel, body_id: int) -> None:
         problems.append("the principal axes of inertia must be the body axes (inertial quat = 1)")
     if np.any(model.dof_damping != 0) or np.any(model.dof_armature != 0):
         problems.append("joint damping and armature are not modelled")
+    if model.opt.integrator != mujoco.mjtIntegrator.mjINT_EULER:
+        problems.append('the step is semi-implicit Euler: the MJCF must say integrator="Euler"')
     if model.opt.density != 0 or model.opt.viscosity != 0 or np.any(model.opt.wind != 0):
         problems.append("fluid forces (density, viscosity, wind) are not modelled")
     if np.any(model.actuator_dyntype != mujoco.mjtDyn.mjDYN_NONE) or np.any(

@@ -224,6 +224,11 @@ def test_rejects_physics_it_does_not_model(tmp_path: Path):
     path.write_text(windy)
     with pytest.raises(ValueError, match="fluid"):
         RigidPhysics(str(path))
+    rk4 = Path(DEFAULT_MODEL_PATH).read_text().replace('integrator="Euler"', 'integrator="RK4"')
+    path = tmp_path / "rk4.xml"
+    path.write_text(rk4)
+    with pytest.raises(ValueError, match="Euler"):
+        RigidPhysics(str(path))
 
 
 def test_spec_fields_are_what_the_backend_uses():
