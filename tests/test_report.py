@@ -74,6 +74,7 @@ def test_runs_are_grouped_by_experiment_and_seed(reported):
     single = experiments["goalA_nobattery"]["controllers"]["agent"]["success_rate"]
     assert single["interval"].startswith("95% Wilson") and single["ci95"][1] > 0.5
     assert {"pid1_vs_agent", "pid2_vs_agent", "nobattery_vs_agent"} <= set(goal_a["ratios"])
+    assert results["warnings"] == []  # the multi-seed parent folder is not an unfinished run
 
 
 def test_files_record_their_command(reported):

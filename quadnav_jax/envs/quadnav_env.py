@@ -22,7 +22,7 @@ from quadnav_jax.config import EnvConfig
 from quadnav_jax.control.velocity_controller import VelocityController
 from quadnav_jax.envs.battery import battery_drain
 from quadnav_jax.envs.reward import navigation_reward
-from quadnav_jax.physics import make_physics
+from quadnav_jax.physics import make_physics, quadrotor_spec
 from quadnav_jax.physics.base import VehicleParams
 from quadnav_jax.physics.rotations import euler_to_quat, tilt_angle
 
@@ -57,16 +57,19 @@ class QuadNavEnv(Env):
 
     def __init__(self, config: EnvConfig | None = None):
         self.config = config = config or EnvConfig()
-        self.physics = make_physics(config.physics, config.model_path)
-        self.spec = self.physics.spec
-        self.controller = VelocityController(self.spec, config.controller)
-        substeps = config.control_period / self.spec.timestep
+        # Check the period against the MJCF (parsed once, cached) before the backend is built:
+        # building MJX compiles a step, seconds spent before a config error would surface.
+        timestep = quadrotor_spec(config.model_path).timestep
+        substeps = config.control_period / timestep
         if abs(substeps - round(substeps)) > 1e-6 or round(substeps) < 1:
             raise ValueError(
                 f"control_period={config.control_period} must be a whole multiple of the model "
-                f"timestep {self.spec.timestep}"
+                f"timestep {timestep}"
             )
         self.substeps = int(round(substeps))
+        self.physics = make_physics(config.physics, config.model_path)
+        self.spec = self.physics.spec
+        self.controller = VelocityController(self.spec, config.controller)
         self.velocity_limit = jnp.asarray(config.velocity_limit)
         self._goals = jnp.asarray(config.goals)
         self._start_height = self.spec.rest_height
