@@ -65,7 +65,8 @@ def quickstart() -> nbformat.NotebookNode:
     return _notebook([
         new_markdown_cell(
             "# quadnav_jax quickstart: goal A with a battery\n\n"
-            "Train a TD3 agent (the paper's DDPG with twin critics) to fly from `[0, 0, 0]` to goal A "
+            "Train a TD3 agent (the paper's DDPG plus twin critics, target smoothing and delayed actor "
+            "updates) to fly from `[0, 0, 0]` to goal A "
             "`[-10, 10, 3]` on a battery of 200 units (eq. 3), through the same entry point as "
             "`python -m quadnav_jax.train experiment=goalA`; evaluate the best policy on "
             "`EVAL_EPISODES` test episodes beside the straight-line reference; plot its trajectories.\n\n"

@@ -215,7 +215,8 @@ def plot_battery_comparison(battery_used: Mapping[str, Any], path: str | os.Path
     ax_ep.grid(alpha=0.3)
     ax_hist.set(xlabel="battery used (eq. 3 units)", ylabel="episodes",
                 title="successful episodes" if successes is not None else "all episodes")
-    ax_hist.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.16), frameon=False)
+    if ax_hist.get_legend_handles_labels()[0]:
+        ax_hist.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.16), frameon=False)
     ax_ep.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, frameon=False)
     fig.suptitle(title or "battery consumption with vs without the battery constraint", y=1.02)
     return _save(fig, path)

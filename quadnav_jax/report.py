@@ -668,10 +668,6 @@ def _curve_rows(runs: Sequence[SeedRun]) -> tuple[list[dict[str, float]], list[s
     return rows, sources
 
 
-def _fields(episodes: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-    return {k: v for k, v in episodes.items()}
-
-
 def make_figures(groups: Mapping[str, Sequence[SeedRun]], out: Path, command: str,
                  results: dict[str, Any]) -> None:
     """Draw every figure the runs allow into `out`; record each (and each that could not be
@@ -713,9 +709,9 @@ def make_figures(groups: Mapping[str, Sequence[SeedRun]], out: Path, command: st
         if AGENT not in episodes:
             missing.append(f"{file_name}: " + ("not run" if not runs else "no final_eval trajectories with an agent"))
             continue
-        shown = {AGENT: _fields(episodes[AGENT])}
+        shown = {AGENT: dict(episodes[AGENT])}
         if REFERENCE in episodes:
-            shown[REFERENCE] = _fields(episodes[REFERENCE])
+            shown[REFERENCE] = dict(episodes[REFERENCE])
         goal_radius = float(np.asarray(episodes.get("meta", {}).get("goal_radius", 0.5)))
         title = f"{'Fig. 3' if name == 'goalA' else 'Fig. 4' if name == 'goalB' else 'Trajectories'}: {name}"
         path = plots.plot_trajectories(shown, out / file_name, goal_radius=goal_radius,
@@ -749,7 +745,8 @@ def make_figures(groups: Mapping[str, Sequence[SeedRun]], out: Path, command: st
         title = "Fig. 6: agents vs PID1 and PID2, goal A"
         path = plots.plot_battery_boxplot(battery, out / "fig6_agent_vs_pid_goalA.png", successes=success,
                                           capacity=capacity, reference=_finite(reference),
-                                          title=f"{title}\n(identical test episodes; boxes: episodes that reached the goal)")
+                                          title=f"{title}\n(identical test episodes; "
+                                                "boxes: episodes that reached the goal)")
         record(path, title, f"{title}: battery used per final-test episode of the agent of "
                f"{'each seed' if len(shown) > 1 else f'seed {shown[0].seed}'} and of PID1/PID2 on the same episodes.",
                [str(r.trajectories) for r in shown])

@@ -30,9 +30,15 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
+
+if TYPE_CHECKING:  # mujoco and JAX are imported late: the GL backend must be chosen first
+    import jax
+
+    from quadnav_jax.control.baselines import Controller
+    from quadnav_jax.envs.quadnav_env import QuadNavEnv
 
 VIDEO_KEYS = {"episode": 0, "fps": 16, "format": "gif", "width": 480, "height": 360}
 """Command-line keys of this entry point (not RunConfig keys), with their defaults."""
@@ -151,7 +157,7 @@ class EpisodeRecording:
     battery_capacity: float
 
 
-def episode_keys(eval_seed: int, num_episodes: int, episode: int):
+def episode_keys(eval_seed: int, num_episodes: int, episode: int) -> tuple[jax.Array, jax.Array]:
     """(reset key, action key) of episode `episode` as evaluation.evaluate_controllers draws them."""
     import jax
 
@@ -162,7 +168,8 @@ def episode_keys(eval_seed: int, num_episodes: int, episode: int):
             jax.random.split(act_key, num_episodes)[episode])
 
 
-def record_episode(env, controller, reset_key, act_key, num_steps: int | None = None) -> EpisodeRecording:
+def record_episode(env: QuadNavEnv, controller: Controller, reset_key: jax.Array, act_key: jax.Array,
+                   num_steps: int | None = None) -> EpisodeRecording:
     """Fly one episode of `controller` in `env`, recording the attitude as well as the position
     (what evaluation.run_episode records, plus the quaternion the renderer needs)."""
     import jax
@@ -239,12 +246,14 @@ def _render_model(model_path: str | None, width: int, height: int):
     floor_texture.builtin, floor_texture.width, floor_texture.height = mujoco.mjtBuiltin.mjBUILTIN_CHECKER, 256, 256
     floor_texture.rgb1, floor_texture.rgb2 = [0.82, 0.86, 0.82], [0.68, 0.74, 0.68]
     sky = spec.add_texture()
-    sky.name, sky.type, sky.builtin = "quadnav_video_sky", mujoco.mjtTexture.mjTEXTURE_SKYBOX, mujoco.mjtBuiltin.mjBUILTIN_GRADIENT
+    sky.name, sky.type = "quadnav_video_sky", mujoco.mjtTexture.mjTEXTURE_SKYBOX
+    sky.builtin = mujoco.mjtBuiltin.mjBUILTIN_GRADIENT
     sky.width, sky.height, sky.rgb1, sky.rgb2 = 256, 256, [0.55, 0.7, 0.9], [0.95, 0.97, 1.0]
     material = spec.add_material()
     material.name, material.texrepeat, material.texuniform = "quadnav_video_floor", [1.0, 1.0], True
-    material.textures = ["", "quadnav_video_floor"] + [""] * (len(material.textures) - 2) \
-        if len(material.textures) > 1 else ["quadnav_video_floor"]
+    textures = [""] * len(material.textures)
+    textures[int(mujoco.mjtTextureRole.mjTEXROLE_RGB)] = "quadnav_video_floor"
+    material.textures = textures
     for geom in spec.geoms:
         if geom.type == mujoco.mjtGeom.mjGEOM_PLANE:
             geom.material = "quadnav_video_floor"
@@ -353,8 +362,8 @@ def write_frames(frames: Sequence[np.ndarray], path: Path, fps: float, comment: 
                    "-pix_fmt", "yuv420p", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2"]
         if comment:
             command += ["-metadata", f"comment={comment}"]
-        process = subprocess.run(command + [str(path)], input=b"".join(np.asarray(f, np.uint8).tobytes() for f in frames),
-                                 capture_output=True)
+        raw = b"".join(np.asarray(f, np.uint8).tobytes() for f in frames)
+        process = subprocess.run(command + [str(path)], input=raw, capture_output=True)
         if process.returncode:
             raise RuntimeError(f"ffmpeg failed: {process.stderr.decode(errors='replace')[-500:]}")
         return path
@@ -386,7 +395,8 @@ def render_video(job: dict[str, Any], path: Path, fps: float, comment: str = "")
         result = subprocess.run([sys.executable, "-c", code], env=_gl_environment(backend),
                                 capture_output=True, text=True)
         if result.returncode:
-            raise RuntimeError(f"rendering with MUJOCO_GL={backend} in a child process failed:\n{result.stderr[-2000:]}")
+            raise RuntimeError(f"rendering with MUJOCO_GL={backend} in a child process failed:\n"
+                               f"{result.stderr[-2000:]}")
     return Path(path)
 
 
@@ -447,6 +457,8 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Entry point: compose the config, fly episode `episode` of each controller, write a video each."""
     argv = list(sys.argv[1:] if argv is None else argv)
     options, overrides = split_video_arguments(argv)
+    if options["format"] == "mp4" and shutil.which("ffmpeg") is None:
+        raise RuntimeError("format=mp4 needs an ffmpeg executable on PATH; format=gif needs nothing")
     backend = prepare_gl()  # before the env imports mujoco: it binds its GL backend on import
 
     from quadnav_jax.cli import compose_run_config
