@@ -231,7 +231,7 @@ def train_seeds(config: RunConfig, run_dir: Path) -> dict[str, Any]:
                 episodes=[int(e) for e in out["episodes"]])
 
 
-def final_comparison(config: RunConfig, run_dir: Path) -> dict[str, Any]:
+def final_comparison(config: RunConfig, run_dir: Path, env=None) -> dict[str, Any]:
     """Best actor vs PID1, PID2, straight line (and the no-battery agent) on identical episodes."""
     from quadnav_jax.evaluate import evaluate_run_config, format_table
 
@@ -239,7 +239,8 @@ def final_comparison(config: RunConfig, run_dir: Path) -> dict[str, Any]:
     if config.nobattery_run:
         controllers.append("nobattery")
     eval_config = replace(config, agent_run=str(run_dir), controllers=tuple(controllers))
-    report = evaluate_run_config(eval_config, controllers, out_dir=run_dir, json_name="final_eval.json")
+    report = evaluate_run_config(eval_config, controllers, out_dir=run_dir, json_name="final_eval.json",
+                                 env=env)
     print(format_table(report))
     return report
 
@@ -263,10 +264,12 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
           f"{config.num_envs} envs, seed {config.seed}, run_dir {run_dir}, devices {_device_summary()}")
     if config.num_seeds > 1:
         result = train_seeds(config, run_dir)
-        reports = {}
+        from quadnav_jax.envs import QuadNavEnv
+
+        reports, env = {}, QuadNavEnv(config.env)  # one env: every seed reuses one compiled rollout
         for seed in result["seeds"]:
             seed_config = checkpoint.load_run_config(run_dir / f"seed{seed}")
-            reports[seed] = final_comparison(seed_config, run_dir / f"seed{seed}")
+            reports[seed] = final_comparison(seed_config, run_dir / f"seed{seed}", env)
         result["final_eval"] = {str(k): v for k, v in reports.items()}
     else:
         result = train_single(config, run_dir)

@@ -130,28 +130,45 @@ def _load_policy(run_dir: str) -> tuple[Any, RunConfig]:
     return actor_params, run_config
 
 
+def _reuse_functions(env: QuadNavEnv, key: Any, controller: Controller) -> Controller:
+    """The first controller built for `env` under `key` lends its functions to later ones.
+
+    The evaluator compiles per set of controller functions (parameters are traced), so giving
+    every PID, or every agent of one architecture, the same functions lets evaluations of many
+    seeds or gain sets reuse one compiled rollout instead of compiling again for each."""
+    cache = env.__dict__.setdefault("_controller_functions", {})
+    cached = cache.setdefault(key, controller)
+    return cached._replace(params=controller.params)
+
+
 def _learned(kind: str, run_dir: str, env: QuadNavEnv) -> Controller:
     if not run_dir:
         raise ConfigError(f"controller '{kind}' needs {kind}_run=RUN_DIR (a training run directory)")
     if not Path(run_dir).exists():
         raise FileNotFoundError(f"controller '{kind}': run directory {run_dir} does not exist")
     actor_params, agent_run_config = _load_policy(run_dir)
-    return make_policy_controller(actor_params, agent_run_config.env, env)
+    controller = make_policy_controller(actor_params, agent_run_config.env, env)
+    architecture = jax.tree_util.tree_structure(actor_params), tuple(
+        leaf.shape for leaf in jax.tree_util.tree_leaves(actor_params))
+    return _reuse_functions(env, ("policy", agent_run_config.env, architecture), controller)
 
 
 def build_controller(name: str, run_config: RunConfig, env: QuadNavEnv,
                      pid_tuned_file: str | Path | None = None) -> Controller:
     """The controller called `name` (one of CONTROLLER_NAMES) for flying `env`."""
     cfg = env.config
+
+    def pid(gains: PIDGains) -> Controller:
+        return _reuse_functions(env, "pid", make_pid_controller(gains, env.velocity_limit, cfg.control_period))
+
     if name == "pid1":
-        return make_pid_controller(pid_gains(**PID1), env.velocity_limit, cfg.control_period)
+        return pid(pid_gains(**PID1))
     if name == "pid2":
-        return make_pid_controller(pid_gains(**PID2), env.velocity_limit, cfg.control_period)
+        return pid(pid_gains(**PID2))
     if name == "straight_line":
-        return make_straight_line_controller(env.velocity_limit)
+        return _reuse_functions(env, "straight_line", make_straight_line_controller(env.velocity_limit))
     if name == "pid_tuned":
-        gains = load_pid_gains(pid_tuned_file or run_config.pid_tuned_path or pid_tuned_path(run_config), run_config)
-        return make_pid_controller(gains, env.velocity_limit, cfg.control_period)
+        return pid(load_pid_gains(pid_tuned_file or run_config.pid_tuned_path or pid_tuned_path(run_config), run_config))
     if name == "agent":
         return _learned("agent", run_config.agent_run, env)
     if name == "nobattery":

@@ -10,10 +10,10 @@ from quadnav_jax.config import RunConfig, replace
 from quadnav_jax.differentiable.apg import APGConfig, evaluate_cost, init_actor, train_apg
 from quadnav_jax.differentiable.flight import flight_env, goal_config
 
-ITERATIONS = 40
-HORIZON = 8
-NUM_ENVS = 16
-EVAL_STEPS = 40  # held-out episodes: long enough to see the vehicle leave the ground and approach
+ITERATIONS = 60
+HORIZON = 16
+NUM_ENVS = 32
+EVAL_STEPS = 60  # held-out episode length: straight-line flight reaches goal A in ~40 steps
 
 
 def test_apg_lowers_the_cost_and_the_run_dir_loads(tmp_path, record_property):
@@ -21,7 +21,7 @@ def test_apg_lowers_the_cost_and_the_run_dir_loads(tmp_path, record_property):
     run_config = RunConfig(env=goal_config("A", replace(goal_config("A"), physics="rigid")))
     seed = jax.random.PRNGKey(0)
     evaluations = []
-    actor, history = train_apg(run_config, ITERATIONS, horizon=HORIZON, num_envs=NUM_ENVS, lr=3e-3,
+    actor, history = train_apg(run_config, ITERATIONS, horizon=HORIZON, num_envs=NUM_ENVS, lr=1e-3,
                                key=seed, apg=APGConfig(eval_every=ITERATIONS),
                                on_evaluation=lambda i, params, row: evaluations.append(i) or False)
     assert len(history) == ITERATIONS and evaluations == [ITERATIONS - 1]
@@ -36,7 +36,7 @@ def test_apg_lowers_the_cost_and_the_run_dir_loads(tmp_path, record_property):
     record_property("held_out_cost_random", round(before["cost"], 2))
     record_property("held_out_cost_apg", round(after["cost"], 2))
     assert after["cost"] < before["cost"] - 20.0
-    assert after["final_distance"] < before["final_distance"] - 2.0
+    assert after["final_distance"] < before["final_distance"] - 5.0
 
     from quadnav_jax.evaluation.registry import make_policy_controller
     from quadnav_jax.training.checkpoint import load_policy, save_best, save_run_config
