@@ -36,7 +36,8 @@ def contact_free_model_path(model_path: str = "default") -> str:
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     xml = spec.to_xml()
     digest = hashlib.sha256(xml.encode()).hexdigest()[:12]
-    folder = Path(tempfile.gettempdir()) / "quadnav_jax"
+    # Not named "quadnav_jax": a folder of that name in the working directory would shadow the package.
+    folder = Path(tempfile.gettempdir()) / "quadnav_jax_models"
     folder.mkdir(parents=True, exist_ok=True)
     target = folder / f"{source.stem}_contact_free_{digest}.xml"
     if not target.exists():

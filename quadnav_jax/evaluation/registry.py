@@ -34,7 +34,7 @@ from quadnav_jax.control.baselines import (
 )
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
 
-CONTROLLER_NAMES = ("pid1", "pid2", "straight_line", "pid_tuned", "agent", "nobattery")
+CONTROLLER_NAMES = ("pid1", "pid2", "straight_line", "pid_tuned", "lower_bound", "agent", "nobattery")
 """Every name `build_controllers` accepts."""
 
 # Names of the entries of eq. 1, in order; the battery level exists only where it is observed.
@@ -116,6 +116,24 @@ def load_pid_gains(path: str | Path, run_config: RunConfig | None = None) -> PID
     return PIDGains(**{k: jnp.asarray(v, jnp.float32) for k, v in gains.items()})
 
 
+def load_lower_bound_plan(path: str | Path, env: QuadNavEnv) -> Controller:
+    """The battery lower bound's optimised open-loop plan (quadnav_jax.differentiable.lower_bound),
+    replayed step by step whatever the observation: optimal for the nominal start only, so on
+    noisy episodes it shows what the plan costs open-loop."""
+    from quadnav_jax.differentiable.rollout import OpenLoopPlan, make_open_loop_controller
+
+    path = Path(path)
+    if not path.is_file():
+        match = re.fullmatch(r"lower_bound_goal([A-Z])", path.stem)
+        raise FileNotFoundError(
+            f"controller 'lower_bound' needs {path}; create it with:\n  python -m "
+            f"quadnav_jax.differentiable.lower_bound --goal {match.group(1) if match else 'A'} --out {path}")
+    commands = jnp.asarray(json.loads(path.read_text())["commands"], jnp.float32)  # normalised actions
+    raw = jnp.arctanh(jnp.clip(commands, -1 + 1e-6, 1 - 1e-6))
+    plan = make_open_loop_controller()._replace(params=OpenLoopPlan(raw_commands=raw))
+    return _reuse_functions(env, ("open_loop", raw.shape), plan)
+
+
 def _load_policy(run_dir: str) -> tuple[Any, RunConfig]:
     """The trained actor and its RunConfig from `run_dir` (imported late: training is optional)."""
     try:
@@ -169,6 +187,8 @@ def build_controller(name: str, run_config: RunConfig, env: QuadNavEnv,
         return _reuse_functions(env, "straight_line", make_straight_line_controller(env.velocity_limit))
     if name == "pid_tuned":
         return pid(load_pid_gains(pid_tuned_file or run_config.pid_tuned_path or pid_tuned_path(run_config), run_config))
+    if name == "lower_bound":
+        return load_lower_bound_plan(Path("results") / f"lower_bound_{run_config.name}.json", env)
     if name == "agent":
         return _learned("agent", run_config.agent_run, env)
     if name == "nobattery":

@@ -138,3 +138,24 @@ def test_learned_controllers_need_a_run_dir(env, tmp_path, monkeypatch):
     assert loaded == [str(tmp_path)]
     action, _ = controllers["nobattery"].act(actor, OBS7, (), None)
     assert action.shape == (3,) and bool(jnp.all(jnp.abs(action) <= 1.0))
+
+
+def test_lower_bound_plan_replays_its_commands(tmp_path):
+    """The lower_bound controller replays the saved normalised commands row by row, then holds
+    the last row, whatever it observes."""
+    from quadnav_jax.evaluation.registry import load_lower_bound_plan
+
+    commands = [[-0.9, 0.8, 0.2], [0.1, -0.3, 0.5]]
+    path = tmp_path / "lower_bound_goalA.json"
+    path.write_text(json.dumps({"commands": commands}))
+
+    class _Env:  # only the attribute the function cache needs
+        pass
+
+    plan = load_lower_bound_plan(path, _Env())
+    state = plan.init_state(jnp.zeros(7))
+    for row in commands + [commands[-1]]:
+        action, state = plan.act(plan.params, jnp.full(7, 3.0), state, jax.random.PRNGKey(0))
+        np.testing.assert_allclose(np.asarray(action), row, atol=1e-5)
+    with pytest.raises(FileNotFoundError, match="differentiable.lower_bound --goal A"):
+        load_lower_bound_plan(tmp_path / "missing" / "lower_bound_goalA.json", _Env())
