@@ -21,6 +21,7 @@ import optax
 from flax import struct
 
 from quadnav_jax.agents.networks import Actor, actor_from_params
+from quadnav_jax.config import AgentConfig
 from quadnav_jax.agents.noise import clipped_gaussian_noise
 
 Params = Any
@@ -32,15 +33,16 @@ QHeadsFn = Callable[[Params, jax.Array, jax.Array], Tuple[jax.Array, ...]]
 class LearnerHParams(NamedTuple):
     """Learner hyperparameters; defaults are the paper's Table 1 and TD3's published values."""
 
-    actor_lr: float = 1e-4  # Table 1
-    critic_lr: float = 1e-3  # Table 1
-    tau: float = 0.125  # Table 1, Polyak rate of the target networks
-    gamma: float = 0.98  # Table 1, discount
+    # Table 1 values, read from their one home, AgentConfig (quadnav_jax/config.py).
+    actor_lr: float = AgentConfig.actor_lr
+    critic_lr: float = AgentConfig.critic_lr
+    tau: float = AgentConfig.tau  # Polyak rate of the target networks
+    gamma: float = AgentConfig.gamma  # discount
     hidden_sizes: Tuple[int, ...] = (64, 64, 64)  # actor; section 4.2 (3 x 64)
     critic_hidden_sizes: Tuple[int, ...] = (64, 64, 64)  # not in the text: same as actor
-    policy_noise: float = 0.2  # TD3 only: std of target smoothing noise (normalized actions)
-    noise_clip: float = 0.5  # TD3 only: clip of that noise
-    policy_delay: int = 2  # TD3 only: critic updates per actor/target update
+    policy_noise: float = AgentConfig.policy_noise  # TD3 only: target smoothing std (normalized)
+    noise_clip: float = AgentConfig.noise_clip  # TD3 only: clip of that noise
+    policy_delay: int = AgentConfig.policy_delay  # TD3 only: critic updates per actor update
     max_grad_norm: Optional[float] = None  # global-norm gradient clipping; None = off
 
 

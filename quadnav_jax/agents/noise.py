@@ -16,12 +16,15 @@ from typing import Optional, Sequence, Tuple, Union
 import jax
 import jax.numpy as jnp
 
+from quadnav_jax.config import AgentConfig
+
 ArrayLike = Union[jax.Array, float]
 
 # Paper defaults (section 3.4 read as mu = 0, sigma = 0.3, theta = 0.6; see PAPER.md).
-OU_MU = 0.0
-OU_SIGMA = 0.3
-OU_THETA = 0.6
+# The paper's OU parameters (section 3.4), whose one home is AgentConfig in quadnav_jax/config.py.
+OU_MU = AgentConfig.ou_mu
+OU_SIGMA = AgentConfig.ou_sigma
+OU_THETA = AgentConfig.ou_theta
 OU_DT = 1.0
 
 
