@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
-import json
 import math
 import time
 from pathlib import Path
@@ -40,6 +39,7 @@ from quadnav_jax.differentiable.rollout import (
 )
 from quadnav_jax.envs.battery import battery_drain
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
+from quadnav_jax.evaluation.io import save_json
 
 
 def straight_line_reference(env_config: EnvConfig, goal: Any) -> float:
@@ -198,8 +198,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "seconds": seconds,
         "history": best.history,
     }
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(record, indent=1))
+    save_json(out, record)
     print(f"wrote {out}")
     return record
 

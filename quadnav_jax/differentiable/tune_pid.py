@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import functools
-import json
 import time
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -35,6 +34,7 @@ from quadnav_jax.differentiable.rollout import (
     make_objective,
 )
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
+from quadnav_jax.evaluation.io import save_json
 
 GAIN_NAMES = ("kp_xy", "kp_z", "kd_xy", "kd_z")
 """The tuned gains, in the paper's naming (section 4.3); ki stays 0."""
@@ -210,8 +210,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "evaluation": evaluation,
         "history": history,
     }
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(record, indent=1))
+    save_json(out, record)
     print(f"wrote {out}")
     return record
 
