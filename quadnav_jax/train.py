@@ -55,13 +55,11 @@ def resolve_run_dir(config: RunConfig) -> Path:
 class _Log:
     """CSV + TensorBoard scalars of a run."""
 
-    def __init__(self, run_dir: Path, resume: bool):
+    def __init__(self, run_dir: Path):
         from tensorboardX import SummaryWriter
 
         self.run_dir = run_dir
         self.writer = SummaryWriter(str(run_dir / "tensorboard"))
-        self._files = {}
-        self._resume = resume
 
     def row(self, table: str, values: dict) -> None:
         path = self.run_dir / f"{table}.csv"
@@ -108,7 +106,7 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
         carry, loop = checkpoint.restore_latest(run_dir, jax.eval_shape(init, key))
         carry, iteration = shard_for_devices(carry, fns.iteration, config.num_envs)
         print(f"resumed {run_dir} at iteration {loop['iteration']} ({loop['transitions']} transitions)")
-    log = _Log(run_dir, config.resume)
+    log = _Log(run_dir)
     total_iterations = budget_iterations(config, fns.transitions_per_iteration)
     bar = tqdm(total=total_iterations * fns.transitions_per_iteration if total_iterations else config.total_episodes,
                initial=loop["transitions"] if total_iterations else loop["episodes"],

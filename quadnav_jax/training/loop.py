@@ -9,7 +9,6 @@ in-graph (evaluation included) so that `jax.vmap(train)(keys)` trains several se
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import Any, Callable, NamedTuple
 
@@ -298,8 +297,3 @@ def make_train(config: RunConfig) -> Callable[[jax.Array], dict]:
                     episodes=carry.episodes, successes=carry.successes)
 
     return train
-
-
-def config_replace(config: RunConfig, **changes) -> RunConfig:
-    """Frozen-config copy with changes (re-validated)."""
-    return dataclasses.replace(config, **changes)
