@@ -1,8 +1,13 @@
 """Time-to-solve of `python -m quadnav_jax.train`: each configuration in a fresh process, timed
 from process start (compilation included) to the first periodic evaluation at >= 99% success,
-then the final 100-episode comparison. Prints one table row per run.
+then the final 100-episode comparison. Prints one table row per run, with where the time went
+before the first solve (startup = interpreter + imports + config, setup = env/buffer/learner
+built, first iteration = its compile + run, evaluations, checkpoints, timed training).
 
-    python benchmarks/train_time_to_solve.py --runs "preset=gpu" "preset=gpu env.physics=rigid"
+Each configuration runs with an empty persistent compilation cache ("cold": everything compiles)
+and, with `--warm`, once more on the cache the cold run filled ("warm": what a rerun costs).
+
+    python benchmarks/train_time_to_solve.py --warm --runs "" "env.physics=rigid"
 """
 
 from __future__ import annotations
@@ -17,14 +22,17 @@ import time
 from pathlib import Path
 
 
-def run_one(overrides: list[str], out_root: Path, timeout: float) -> dict:
-    run_dir = out_root / f"run{len(list(out_root.iterdir()))}"
+BREAKDOWN = ("startup_s", "setup_s", "first_iteration_s", "eval_seconds", "checkpoint_seconds", "train_seconds")
+
+
+def run_one(overrides: list[str], out_root: Path, timeout: float, cache_dir: Path, cache: str) -> dict:
+    run_dir = out_root / f"run{len(list(out_root.glob('run*')))}"
     command = [sys.executable, "-m", "quadnav_jax.train", *overrides, f"run_dir={run_dir}",
-               "target_success=0.99", "progress_bar=false"]
+               "target_success=0.99", "progress_bar=false", f"compilation_cache_dir={cache_dir}"]
     started = time.time()
     proc = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
     wall = time.time() - started
-    row = dict(overrides=" ".join(overrides), returncode=proc.returncode, process_wall_s=wall)
+    row = dict(overrides=" ".join(overrides), cache=cache, returncode=proc.returncode, process_wall_s=wall)
     summary_path = run_dir / "summary.json"
     if proc.returncode != 0 or not summary_path.exists():
         row["error"] = (proc.stdout + proc.stderr)[-2000:]
@@ -42,17 +50,20 @@ def run_one(overrides: list[str], out_root: Path, timeout: float) -> dict:
         final_battery=agent["battery_used_mean"],
         battery_ratio_to_straight_line=agent.get("battery_ratio_to_reference"),
         pid1_battery=pid["pid1"], pid2_battery=pid["pid2"],
+        **{name: summary.get(name) for name in BREAKDOWN},
     )
     return row
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--runs", nargs="+", default=["preset=gpu"],
+    parser.add_argument("--runs", nargs="+", default=[""],
                         help="one quoted override string per run")
     parser.add_argument("--out", default="", help="folder for the runs (default: a temp dir)")
     parser.add_argument("--timeout", type=float, default=900)
     parser.add_argument("--json", default="", help="write the rows to this file")
+    parser.add_argument("--warm", action="store_true",
+                        help="run every configuration again on the compilation cache its cold run filled")
     args = parser.parse_args()
     import jax
 
@@ -60,19 +71,24 @@ def main() -> None:
     out_root.mkdir(parents=True, exist_ok=True)
     print(f"jax {jax.__version__}, devices {jax.devices()}, {time.strftime('%Y-%m-%d %H:%M')}")
     rows = []
-    for spec in args.runs:
-        row = run_one(shlex.split(spec), out_root, args.timeout)
-        rows.append(row)
-        print(json.dumps(row), flush=True)
+    for index, spec in enumerate(args.runs):
+        cache_dir = out_root / f"xla_cache{index}"  # empty: the first run compiles everything
+        for cache in ("cold", "warm") if args.warm else ("cold",):
+            row = run_one(shlex.split(spec), out_root, args.timeout, cache_dir, cache)
+            rows.append(row)
+            print(json.dumps(row), flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
-    print("\nrun | solve s | wall s | transitions | env steps/s | updates/s | success | battery | /straight | pid1 | pid2")
+    print("\nrun | cache | solve s | wall s | startup + setup + 1st iteration + evals + checkpoints + training s "
+          "| transitions | env steps/s | updates/s | success | battery | /straight | pid1 | pid2")
     for r in rows:
         if "error" in r:
-            print(f"{r['overrides']} | FAILED rc={r['returncode']}")
+            print(f"{r['overrides']} | {r['cache']} | FAILED rc={r['returncode']}")
             continue
         fmt = lambda v, d=1: "-" if v is None else f"{v:.{d}f}"  # noqa: E731
-        print(f"{r['overrides']} | {fmt(r['time_to_solve_s'])} | {fmt(r['process_wall_s'])} | {r['transitions']} | "
+        parts = " + ".join(fmt(r.get(name)) for name in BREAKDOWN)
+        print(f"{r['overrides'] or '(defaults)'} | {r['cache']} | {fmt(r['time_to_solve_s'])} | "
+              f"{fmt(r['process_wall_s'])} | {parts} | {r['transitions']} | "
               f"{fmt(r['env_steps_per_s'], 0)} | {fmt(r['updates_per_s'], 0)} | {fmt(r['final_success'], 2)} | "
               f"{fmt(r['final_battery'])} | {fmt(r['battery_ratio_to_straight_line'], 3)} | "
               f"{fmt(r['pid1_battery'])} | {fmt(r['pid2_battery'])}")

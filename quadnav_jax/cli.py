@@ -49,3 +49,16 @@ def apply_overrides(config: RunConfig, overrides: Sequence[str]) -> RunConfig:
     except OmegaConfBaseException as err:
         raise ConfigError(f"bad override in {plain}: {err}") from None
     return run_config_from_dict(OmegaConf.to_container(merged, resolve=True))  # type: ignore[arg-type]
+
+
+def enable_compilation_cache(config: RunConfig) -> None:
+    """Point JAX's persistent compilation cache at `config.compilation_cache_dir` (if set):
+    compiled training and evaluation functions are then reused by the next run of the same shapes."""
+    if not config.compilation_cache_dir:
+        return
+    import jax
+
+    path = Path(config.compilation_cache_dir).expanduser()
+    path.mkdir(parents=True, exist_ok=True)
+    jax.config.update("jax_compilation_cache_dir", str(path))
+

@@ -234,6 +234,8 @@ class AgentConfig:
     """TD3: critic updates per actor and target update."""
     max_grad_norm: float = 0.0
     """Global-norm gradient clipping; 0 disables it."""
+    critic_layer_norm: bool = False
+    """LayerNorm after each hidden layer of the critic (not in the paper)."""
     exploration: str = "ou"
     """'ou' (the paper's Ornstein-Uhlenbeck noise) or 'gaussian' (TD3's default)."""
     ou_theta: float = 0.6
@@ -313,6 +315,8 @@ class RunConfig:
     """Save the latest checkpoint this often (and on Ctrl-C / SIGTERM)."""
     progress_bar: bool = True
     """Show a tqdm bar with episodes, success rate and env steps/s."""
+    compilation_cache_dir: str = "~/.cache/quadnav_jax/xla"
+    """JAX's persistent compilation cache: a rerun loads its compiled functions; empty disables."""
     controllers: tuple[str, ...] = ("pid1", "pid2", "straight_line")
     """evaluate: controllers to compare on identical episodes."""
     agent_run: str = ""

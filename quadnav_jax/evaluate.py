@@ -18,7 +18,7 @@ from typing import Any, Mapping, Sequence
 
 import jax
 
-from quadnav_jax.cli import compose_run_config
+from quadnav_jax.cli import compose_run_config, enable_compilation_cache
 from quadnav_jax.config import ConfigError, RunConfig, to_dict
 from quadnav_jax.control.baselines import Controller
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
@@ -148,6 +148,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Entry point: compose the config from `argv` (hydra overrides), evaluate, print, write."""
     argv = list(sys.argv[1:] if argv is None else argv)
     run_config = compose_run_config(argv)
+    enable_compilation_cache(run_config)
     out_dir = default_out_dir(run_config)
     report = evaluate_run_config(run_config, out_dir=out_dir)
     print(format_table(report))

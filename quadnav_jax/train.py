@@ -9,6 +9,7 @@ episodes, into RUN_DIR/final_eval.json. `num_seeds > 1` trains the seeds at once
 
 from __future__ import annotations
 
+import concurrent.futures
 import csv
 import json
 import signal
@@ -88,25 +89,36 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
     from tqdm import tqdm
 
     from quadnav_jax.training import checkpoint
-    from quadnav_jax.training.loop import budget_iterations, make_train_fns
+    from quadnav_jax.training.loop import budget_iterations, make_train_fns, split_seed_key
     from quadnav_jax.training.sharding import shard_for_devices
 
+    setup_started = time.time()
     fns = make_train_fns(config)
-    key = jax.random.PRNGKey(config.seed)
+    key, _ = split_seed_key(jax.random.PRNGKey(config.seed))  # the same learner as make_train's seed
     init = jax.jit(fns.init)
     carry = init(key)
     carry, iteration = shard_for_devices(carry, fns.iteration, config.num_envs)
     evaluate = jax.jit(fns.evaluate)
     eval_key = jax.random.PRNGKey(config.eval_seed + 1)  # periodic eval never sees the final test
+    # Compile the evaluation on a second thread while the first iteration compiles on this one
+    # (XLA compiles outside the GIL); the AOT compile fills jit's cache, so `evaluate` then hits it.
+    # Shapes are taken now: the iteration donates (deletes) the carry's arrays.
+    params_spec = jax.tree_util.tree_map(
+        lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype), carry.learner.actor_params)
+    eval_compile = concurrent.futures.ThreadPoolExecutor(1).submit(
+        lambda: evaluate.lower(params_spec, eval_key).compile())
 
     loop = dict(iteration=0, transitions=0, episodes=0, successes=0, next_eval=config.eval_every_episodes,
                 best_return=-float("inf"), best_success=0.0, time_to_solve_s=None, evaluations=0,
-                train_seconds=0.0)
+                train_seconds=0.0, eval_seconds=0.0, checkpoint_seconds=0.0)
     if config.resume:
         carry, loop = checkpoint.restore_latest(run_dir, jax.eval_shape(init, key))
         carry, iteration = shard_for_devices(carry, fns.iteration, config.num_envs)
         print(f"resumed {run_dir} at iteration {loop['iteration']} ({loop['transitions']} transitions)")
     log = _Log(run_dir)
+    # Where the wall time goes before the first iteration (the time-to-solve benchmark prints it).
+    loop["startup_s"] = setup_started - PROCESS_START  # interpreter, imports, config
+    loop["setup_s"] = time.time() - setup_started  # env, buffer and learner built, state initialised
     total_iterations = budget_iterations(config, fns.transitions_per_iteration)
     bar = tqdm(total=total_iterations * fns.transitions_per_iteration if total_iterations else config.total_episodes,
                initial=loop["transitions"] if total_iterations else loop["episodes"],
@@ -160,8 +172,11 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
             if loop["episodes"] >= loop["next_eval"]:
                 loop["next_eval"] += config.eval_every_episodes * max(
                     1, (loop["episodes"] - loop["next_eval"]) // config.eval_every_episodes + 1)
+                eval_started = time.time()
+                eval_compile.result()  # normally long done
                 summary = {k: float(v) for k, v in jax.device_get(
                     evaluate(carry.learner.actor_params, eval_key)).items()}
+                loop["eval_seconds"] += time.time() - eval_started
                 loop["evaluations"] += 1
                 log.row("test_curve", dict(episodes=loop["episodes"], transitions=loop["transitions"],
                                            return_mean=summary["eval_return"],
@@ -170,8 +185,10 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
                                            wall_s=time.time() - PROCESS_START))
                 if summary["eval_return"] > loop["best_return"]:
                     loop["best_return"], loop["best_success"] = summary["eval_return"], summary["eval_success"]
+                    saving_started = time.time()
                     checkpoint.save_best(run_dir, loop["iteration"], carry.learner.actor_params,
                                          dict(summary, episodes=loop["episodes"], transitions=loop["transitions"]))
+                    loop["checkpoint_seconds"] += time.time() - saving_started
                 if loop["time_to_solve_s"] is None and summary["eval_success"] >= 0.99:
                     loop["time_to_solve_s"] = time.time() - PROCESS_START
                 bar.write(f"eval @ {loop['episodes']} episodes: return {summary['eval_return']:.2f}, "
@@ -180,7 +197,9 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
                     status = "solved"
                     break
             if loop["iteration"] % config.checkpoint_every_iterations == 0:
+                saving_started = time.time()
                 checkpoint.save_latest(run_dir, loop["iteration"], carry, loop)
+                loop["checkpoint_seconds"] += time.time() - saving_started
             if stop.signal is not None:
                 status = "interrupted"
                 break
@@ -245,7 +264,7 @@ def final_comparison(config: RunConfig, run_dir: Path, env=None) -> dict[str, An
 
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Entry point of `python -m quadnav_jax.train`."""
-    from quadnav_jax.cli import apply_overrides, compose_run_config
+    from quadnav_jax.cli import apply_overrides, compose_run_config, enable_compilation_cache
     from quadnav_jax.training import checkpoint
 
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -257,6 +276,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         # The saved config is the base; the command line may only change budgets and switches.
         config = apply_overrides(checkpoint.load_run_config(run_dir), argv)
     config = replace(config, run_dir=str(run_dir))
+    enable_compilation_cache(config)
     checkpoint.save_run_config(run_dir, config)
     print(f"quadnav_jax.train: {config.name}, {config.agent.algo}, physics={config.env.physics}, "
           f"{config.num_envs} envs, seed {config.seed}, run_dir {run_dir}, devices {_device_summary()}")

@@ -44,6 +44,7 @@ class LearnerHParams(NamedTuple):
     noise_clip: float = AgentConfig.noise_clip  # TD3 only: clip of that noise
     policy_delay: int = AgentConfig.policy_delay  # TD3 only: critic updates per actor update
     max_grad_norm: Optional[float] = None  # global-norm gradient clipping; None = off
+    critic_layer_norm: bool = AgentConfig.critic_layer_norm  # LayerNorm in the critic's hidden layers
 
 
 class Batch(NamedTuple):

@@ -25,10 +25,13 @@ def symmetric_uniform(scale: float) -> Callable[..., jax.Array]:
     return init
 
 
-def _relu_mlp_trunk(x: jax.Array, hidden_sizes: Sequence[int]) -> jax.Array:
-    """Hidden Dense+relu layers named hidden_0, hidden_1, ... (names are relied on by tests)."""
+def _relu_mlp_trunk(x: jax.Array, hidden_sizes: Sequence[int], layer_norm: bool = False) -> jax.Array:
+    """Hidden Dense(+LayerNorm)+relu layers named hidden_0, hidden_1, ... (names relied on by tests)."""
     for i, size in enumerate(hidden_sizes):
-        x = nn.relu(nn.Dense(size, name=f"hidden_{i}")(x))
+        x = nn.Dense(size, name=f"hidden_{i}")(x)
+        if layer_norm:
+            x = nn.LayerNorm(name=f"norm_{i}")(x)
+        x = nn.relu(x)
     return x
 
 
@@ -57,12 +60,13 @@ class Critic(nn.Module):
     """Action-value Q(s, a): relu MLP on concat(obs, action), returns shape [...] (no last axis)."""
 
     hidden_sizes: Sequence[int]
+    layer_norm: bool = False  # LayerNorm after every hidden Dense: bounds Q's growth off-data
 
     @nn.compact
     def __call__(self, obs: jax.Array, action: jax.Array) -> jax.Array:
         # Action enters at the input (TD3 habit); the DDPG paper's "insert at layer 2" variant
         # matters little for 3-d actions and keeps both critics identical in shape.
-        x = _relu_mlp_trunk(jnp.concatenate([obs, action], axis=-1), self.hidden_sizes)
+        x = _relu_mlp_trunk(jnp.concatenate([obs, action], axis=-1), self.hidden_sizes, self.layer_norm)
         # Small final layer: initial Q ~ 0, so early bootstrapped targets y are ~ r, not noise.
         q = nn.Dense(
             1,
@@ -77,12 +81,13 @@ class TwinCritic(nn.Module):
     """Two independent critics (TD3's clipped double Q); returns (q1, q2), each shape [...]."""
 
     hidden_sizes: Sequence[int]
+    layer_norm: bool = False
 
     @nn.compact
     def __call__(self, obs: jax.Array, action: jax.Array) -> Tuple[jax.Array, jax.Array]:
         # Two submodules (not nn.vmap) so the params read plainly as critic_0 / critic_1.
-        q1 = Critic(self.hidden_sizes, name="critic_0")(obs, action)
-        q2 = Critic(self.hidden_sizes, name="critic_1")(obs, action)
+        q1 = Critic(self.hidden_sizes, self.layer_norm, name="critic_0")(obs, action)
+        q2 = Critic(self.hidden_sizes, self.layer_norm, name="critic_1")(obs, action)
         return q1, q2
 
 

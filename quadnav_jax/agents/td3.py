@@ -32,7 +32,7 @@ __all__ = ["init", "update", "multi_update", "policy_apply"]
 
 
 def _critic(hparams: LearnerHParams) -> TwinCritic:
-    return TwinCritic(hidden_sizes=hparams.critic_hidden_sizes)
+    return TwinCritic(hidden_sizes=hparams.critic_hidden_sizes, layer_norm=hparams.critic_layer_norm)
 
 
 def _q_heads(hparams: LearnerHParams) -> QHeadsFn:

@@ -26,7 +26,11 @@ from quadnav_jax.evaluation.registry import make_policy_controller
 from quadnav_jax.evaluation.rollout import run_episode
 from quadnav_jax.training.replay import StoredTransition, as_batch, make_replay_buffer
 
-HER_SEGMENT_LENGTH = 16  # consecutive steps sampled per HER segment (future goals come from it)
+# HER samples, for every minibatch row, this many consecutive steps of one env: row t = 0 is the
+# transition learned from, its "future" goal comes from the steps after it (up to 8 s ahead at the
+# 0.25 s control period; a goal-A flight is ~40 steps). One row per segment keeps the minibatch
+# as decorrelated as plain sampling: with all rows of a few segments, HER hurt (BENCHMARKS.md).
+HER_SEGMENT_LENGTH = 32
 
 
 @struct.dataclass
@@ -51,6 +55,7 @@ class TrainFns(NamedTuple):
     init: Callable[[jax.Array], TrainCarry]
     iteration: Callable[[TrainCarry], tuple[TrainCarry, dict]]
     evaluate: Callable[[Any, jax.Array], dict]  # (actor_params, key) -> eval summary
+    sample_batch: Callable[[Any, jax.Array], Batch]  # (buffer state, key) -> a learner minibatch
     learner_module: Any
     transitions_per_iteration: int
 
@@ -64,7 +69,7 @@ def learner_hparams(config: RunConfig) -> LearnerHParams:
         policy_noise=agent.policy_noise if agent.algo == "td3" else 0.0,
         noise_clip=agent.noise_clip,
         policy_delay=agent.policy_delay if agent.algo == "td3" else 1,
-        max_grad_norm=agent.max_grad_norm or None,
+        max_grad_norm=agent.max_grad_norm or None, critic_layer_norm=agent.critic_layer_norm,
     )
 
 
@@ -172,10 +177,11 @@ def make_train_fns(config: RunConfig) -> TrainFns:
                 segments.reward + segments.failure_penalty,  # eq. 4 without the failure penalty
                 segments.terminal * (1.0 - segments.failure),
                 valid, her_key, config.her_relabel_prob, env.goal_conditioned_reward)
-            flat = lambda x: x.reshape(-1)  # noqa: E731
-            batch = relabelled._replace(
-                reward=relabelled.reward - flat(segments.failure_penalty),
-                terminal=jnp.maximum(relabelled.terminal, flat(segments.failure)))
+            first = lambda x: x.reshape((config.batch_size, segment) + x.shape[1:])[:, 0]  # noqa: E731
+            batch = Batch(
+                obs=first(relabelled.obs), action=first(relabelled.action), next_obs=first(relabelled.next_obs),
+                reward=first(relabelled.reward) - segments.failure_penalty[:, 0],
+                terminal=jnp.maximum(first(relabelled.terminal), segments.failure[:, 0]))
         else:
             batch = as_batch(segments)
         # The buffer holds raw eq. 1 observations; the networks see them divided by the scale.
@@ -230,7 +236,7 @@ def make_train_fns(config: RunConfig) -> TrainFns:
             eval_battery=jnp.sum(episodes.battery_used * success) / jnp.maximum(jnp.sum(success), 1.0),
         )
 
-    return TrainFns(env=env, init=init, iteration=iteration, evaluate=evaluate,
+    return TrainFns(env=env, init=init, iteration=iteration, evaluate=evaluate, sample_batch=sample_batch,
                     learner_module=learner_module, transitions_per_iteration=num_envs * steps)
 
 
@@ -265,6 +271,13 @@ def eval_interval_iterations(config: RunConfig, transitions_per_iteration: int) 
     return max(1, round(config.eval_every_episodes * typical_episode / transitions_per_iteration))
 
 
+def split_seed_key(key: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(init key, periodic-eval key) of a seed's key: one derivation for the Python loop of
+    `train` and for `make_train`, so seed s is the same learner whether trained alone or vmapped."""
+    init_key, eval_key = jax.random.split(key)
+    return init_key, eval_key
+
+
 def make_train(config: RunConfig) -> Callable[[jax.Array], dict]:
     """`train(key)`: the whole run in-graph (periodic evaluation keeps the best actor), for
     `jax.jit(jax.vmap(make_train(config)))(keys)` over seeds (purejaxrl's pattern)."""
@@ -276,7 +289,7 @@ def make_train(config: RunConfig) -> Callable[[jax.Array], dict]:
     num_evals = max(1, total // interval)
 
     def train(key: jax.Array) -> dict:
-        init_key, eval_key = jax.random.split(key)
+        init_key, eval_key = split_seed_key(key)
         carry = fns.init(init_key)
         best = (carry.learner.actor_params, jnp.asarray(-jnp.inf))
 

@@ -30,19 +30,17 @@ class StoredTransition:
     failure: jnp.ndarray  # 1 for a failure terminal (stays terminal under any goal)
 
 
-def make_replay_buffer(num_envs: int, buffer_size: int, batch_size: int, sequence_length: int,
+def make_replay_buffer(num_envs: int, buffer_size: int, num_segments: int, segment_length: int,
                        min_transitions: int):
-    """A flashbax trajectory buffer of `buffer_size` transitions spread over `num_envs` rows."""
-    time_axis = max(buffer_size // num_envs, sequence_length + 1)
-    if batch_size % sequence_length:
-        raise ValueError(f"batch_size={batch_size} must be a multiple of the HER segment length "
-                         f"{sequence_length}")
+    """A flashbax trajectory buffer of `buffer_size` transitions spread over `num_envs` rows, that
+    samples `num_segments` runs of `segment_length` consecutive steps (1: plain transitions)."""
+    time_axis = max(buffer_size // num_envs, segment_length + 1)
     return fbx.make_trajectory_buffer(
         add_batch_size=num_envs,
-        sample_batch_size=batch_size // sequence_length,
-        sample_sequence_length=sequence_length,
+        sample_batch_size=num_segments,
+        sample_sequence_length=segment_length,
         period=1,
-        min_length_time_axis=max(min_transitions // num_envs, sequence_length),
+        min_length_time_axis=max(min_transitions // num_envs, segment_length),
         max_length_time_axis=time_axis,
     )
 

@@ -1,0 +1,104 @@
+"""How reliably does a training configuration solve its task across seeds?
+
+For each configuration (a quoted string of `python -m quadnav_jax.train` overrides), trains
+`--num-seeds` seeds at once with `jax.jit(jax.vmap(make_train(config)))` (the code path of
+`train ... num_seeds=N`), then evaluates every seed's best actor on the same 100 held-out episodes
+(the final-evaluation episodes, `eval_seed`) and prints, per configuration: seeds solved (>= 95%
+success over the 100 episodes), mean success with a 95% bootstrap interval over seeds, battery of
+the solving seeds, transitions at each seed's first periodic evaluation at >= 99%, compile and
+train wall time.
+
+    python benchmarks/seed_reliability.py --num-seeds 16 --runs "" "agent.critic_layer_norm=true"
+
+A seed run this way is the same learner as the Python loop of `train` (same iteration function);
+only the evaluation grid differs (a fixed iteration interval, see training/loop.py).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from quadnav_jax.cli import compose_run_config
+from quadnav_jax.config import replace
+from quadnav_jax.evaluation.metrics import bootstrap_ci
+from quadnav_jax.training.loop import make_train, make_train_fns
+
+SOLVED_SUCCESS = 0.95  # issue 3's "nearly every one of 100 evaluation episodes"
+
+
+def run_config(overrides: list[str], num_seeds: int, first_seed: int) -> dict:
+    config = compose_run_config(overrides)
+    seeds = list(range(first_seed, first_seed + num_seeds))
+    keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds])
+    train = jax.jit(jax.vmap(make_train(config)))
+    started = time.time()
+    compiled = train.lower(keys).compile()
+    compile_s = time.time() - started
+    started = time.time()
+    out = jax.block_until_ready(compiled(keys))
+    train_s = time.time() - started
+
+    # The final test: every seed's best actor on the same 100 episodes (eval_seed), no noise.
+    test = make_train_fns(replace(config, eval_episodes=config.final_eval_episodes))
+    test_key = jax.random.PRNGKey(config.eval_seed)
+    started = time.time()
+    final = jax.device_get(jax.jit(jax.vmap(test.evaluate, in_axes=(0, None)))(
+        out["best_actor_params"], test_key))
+    eval_s = time.time() - started
+    out = jax.device_get(out)
+
+    success = np.asarray(final["eval_success"], float)
+    battery = np.asarray(final["eval_battery"], float)
+    curve_success = np.asarray(out["curve"]["eval_success"])  # [seeds, evals]
+    transitions = np.asarray(out["curve"]["transitions"])
+    first_solve = [int(transitions[i][np.argmax(curve_success[i] >= 0.99)])
+                   if np.any(curve_success[i] >= 0.99) else None for i in range(num_seeds)]
+    solved = success >= SOLVED_SUCCESS
+    _, low, high = bootstrap_ci(success)
+    return dict(
+        overrides=" ".join(overrides), physics=config.env.physics, experiment=config.name,
+        seeds=seeds, seeds_solved=int(solved.sum()), num_seeds=num_seeds,
+        success_mean=float(success.mean()), success_ci95=[float(low), float(high)],
+        success_per_seed=success.tolist(), battery_per_seed=battery.tolist(),
+        battery_solved_mean=float(battery[solved].mean()) if solved.any() else None,
+        first_solve_transitions=first_solve, total_transitions=int(transitions[0][-1]),
+        compile_s=compile_s, train_s=train_s, final_eval_s=eval_s,
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--runs", nargs="+", default=[""], help="one quoted override string per configuration")
+    parser.add_argument("--num-seeds", type=int, default=8)
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--json", default="", help="append one JSON row per configuration to this file")
+    args = parser.parse_args()
+    print(f"jax {jax.__version__}, devices {jax.devices()}, {time.strftime('%Y-%m-%d %H:%M')}", flush=True)
+    rows = []
+    for spec in args.runs:
+        row = run_config(shlex.split(spec), args.num_seeds, args.first_seed)
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+        if args.json:
+            with Path(args.json).open("a") as handle:
+                handle.write(json.dumps(row) + "\n")
+    print("\nconfiguration | solved | success mean [95% CI] | battery (solved) | median first 99% (transitions) | compile s | train s")
+    for r in rows:
+        firsts = [f for f in r["first_solve_transitions"] if f is not None]
+        median = f"{int(np.median(firsts))}" if firsts else "-"
+        battery = "-" if r["battery_solved_mean"] is None else f"{r['battery_solved_mean']:.1f}"
+        print(f"{r['overrides'] or '(defaults)'} | {r['seeds_solved']}/{r['num_seeds']} | "
+              f"{r['success_mean']:.2f} [{r['success_ci95'][0]:.2f}, {r['success_ci95'][1]:.2f}] | {battery} | "
+              f"{median} ({len(firsts)} seeds) | {r['compile_s']:.0f} | {r['train_s']:.0f}")
+
+
+if __name__ == "__main__":
+    main()
