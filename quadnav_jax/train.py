@@ -223,13 +223,28 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
 def train_seeds(config: RunConfig, run_dir: Path) -> dict[str, Any]:
     """Train `num_seeds` seeds at once: jax.jit(jax.vmap(make_train(config)))(keys)."""
     from quadnav_jax.training import checkpoint
-    from quadnav_jax.training.loop import make_train
+    from quadnav_jax.training.loop import budget_iterations, make_train
+
+    from tqdm import tqdm
 
     seeds = [config.seed + i for i in range(config.num_seeds)]
     keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds])
-    print(f"training seeds {seeds} together (vmapped, in-graph evaluation; no progress bar)")
+    print(f"training seeds {seeds} together (vmapped, in-graph evaluation)")
+    total = budget_iterations(config, config.num_envs * config.env_steps_per_iteration) \
+        * config.num_envs * config.env_steps_per_iteration
+    bar = tqdm(total=total, unit=" steps/seed", disable=not config.progress_bar, dynamic_ncols=True,
+               file=sys.stdout, mininterval=1.0 if sys.stdout.isatty() else 15.0)
+
+    def progress(transitions, success):  # called from the device after each in-graph evaluation
+        done = int(np.max(transitions))
+        bar.update(max(0, done - bar.n))
+        bar.set_postfix(eval_success=" ".join(f"{v:.2f}" for v in np.atleast_1d(success)), refresh=False)
+
     started = time.time()
-    out = jax.block_until_ready(jax.jit(jax.vmap(make_train(config)))(keys))
+    try:
+        out = jax.block_until_ready(jax.jit(jax.vmap(make_train(config, progress)))(keys))
+    finally:
+        bar.close()
     wall = time.time() - started
     out = jax.device_get(out)
     for index, seed in enumerate(seeds):

@@ -17,9 +17,17 @@ class MjxPhysics:
         self.mj_model = load_mj_model(model_path)
         self.spec = quadrotor_spec(model_path)
         self.mjx_model = mjx.put_model(self.mj_model)
-        # One step of a blank state fixes every leaf's dtype and weak type, so that a state made by
-        # init_state and a state returned by step trace to the same jitted signature (no retrace).
-        self._template = jax.jit(lambda d: mjx.step(self.mjx_model, d))(mjx.make_data(self.mjx_model))
+        # A state made by init_state and a state returned by step must trace to the same jitted
+        # signature (no retrace): every leaf of the template needs the dtype and weak type that
+        # mjx.step gives it. make_data's leaves normally already have them; checking that costs a
+        # trace (eval_shape), whereas compiling and running a step (the fallback) costs seconds.
+        data = mjx.make_data(self.mjx_model)
+        stepped = jax.eval_shape(lambda d: mjx.step(self.mjx_model, d), data)
+        signature = lambda tree: [(x.shape, x.dtype, getattr(getattr(x, "aval", x), "weak_type", False))  # noqa: E731
+                                  for x in jax.tree_util.tree_leaves(tree)]
+        same = jax.tree_util.tree_structure(data) == jax.tree_util.tree_structure(stepped) and \
+            signature(data) == signature(stepped)
+        self._template = data if same else jax.jit(lambda d: mjx.step(self.mjx_model, d))(data)
 
     def init_state(
         self, position: jnp.ndarray, quat: jnp.ndarray, angular_velocity: jnp.ndarray

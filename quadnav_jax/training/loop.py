@@ -278,9 +278,14 @@ def split_seed_key(key: jax.Array) -> tuple[jax.Array, jax.Array]:
     return init_key, eval_key
 
 
-def make_train(config: RunConfig) -> Callable[[jax.Array], dict]:
+def make_train(config: RunConfig, progress: Callable[[Any, Any], None] | None = None
+               ) -> Callable[[jax.Array], dict]:
     """`train(key)`: the whole run in-graph (periodic evaluation keeps the best actor), for
-    `jax.jit(jax.vmap(make_train(config)))(keys)` over seeds (purejaxrl's pattern)."""
+    `jax.jit(jax.vmap(make_train(config)))(keys)` over seeds (purejaxrl's pattern).
+
+    `progress(transitions, eval_success)`, if given, is called from the device after every
+    periodic evaluation (jax.debug.callback: under vmap once per seed or once with all seeds'
+    values); it may only observe (a progress bar), never feed anything back."""
     fns = make_train_fns(config)
     if config.total_env_steps == 0:
         raise ValueError("make_train needs a transition budget (total_env_steps > 0)")
@@ -301,6 +306,8 @@ def make_train(config: RunConfig) -> Callable[[jax.Array], dict]:
             best_params = jax.tree_util.tree_map(
                 lambda new, old: jnp.where(better, new, old), carry.learner.actor_params, best_params)
             curve = dict(summary, episodes=carry.episodes, transitions=carry.vector_steps * config.num_envs)
+            if progress is not None:
+                jax.debug.callback(progress, curve["transitions"], summary["eval_success"])
             return (carry, (best_params, jnp.maximum(best_return, summary["eval_return"]))), curve
 
         (carry, (best_params, best_return)), curve = jax.lax.scan(
