@@ -231,24 +231,28 @@ show(plot_trajectories(results, OUT / "trajectories.png", goal_radius=config.env
 
 
 def multigoal() -> nbformat.NotebookNode:
-    """03: four randomized goals with HER on a small budget, evaluated per goal."""
+    """03: four randomized goals (trained on them or on uniform goals, HER optional), tested per goal."""
     return _notebook([
         new_markdown_cell(
-            "# Four randomized goals with Hindsight Experience Replay\n\n"
+            "# Four randomized goals, and Hindsight Experience Replay\n\n"
             "Section 4.4 of the paper draws one of 4 goals per episode, puts the goal in the "
             "observation and the replay tuple, and relabels replayed transitions with goals reached "
             "later in the same episode (HER, 'future' strategy); after ~7000 episodes its agent flew "
             "toward the goal but rarely reached it. Experiment `multigoal4` uses goal A, goal B and "
-            "their mirror images; `her_relabel_prob` is the share of relabelled samples. The agent is "
-            "then tested per goal."),
+            "their mirror images. Measured here (RESULTS.md): trained on those 4 goals, each seed "
+            "learns 2 or 3 of them completely and never reaches the others (46-75%); trained on goals "
+            "drawn uniformly in the arena (`anygoal`), every seed reaches all 4 (100%). HER "
+            "(`her_relabel_prob` > 0) made both worse with eq. 4's dense reward, so it is off by "
+            "default. The agent is tested per goal on the 4-goal task."),
         new_code_cell(INSTALL),
         _parameters(f'''\
-PHYSICS = "mjx"            # "mjx" or "rigid"
-TOTAL_ENV_STEPS = 400_000  # four goals need more experience than one
-HER_RELABEL_PROB = 0.5     # 0 switches HER off
+TRAIN_EXPERIMENT = "anygoal"  # goals of training: "anygoal" (uniform) or "multigoal4" (the 4 goals)
+PHYSICS = "rigid"          # "rigid" (as in RESULTS.md) or "mjx" (about 1.4x slower on a CPU)
+TOTAL_ENV_STEPS = 300_000  # many goals need more experience than one
+HER_RELABEL_PROB = 0.0     # the paper's HER: e.g. 0.5 (measured worse here)
 EVAL_EPISODES = 400        # split over the 4 goals by the per-episode draw
 MAX_EPISODE_STEPS = 150
-RUN_DIR = "runs/notebook_multigoal4"
+RUN_DIR = f"runs/notebook_{{TRAIN_EXPERIMENT}}"
 EXTRA = []
 
 if SMOKE:
@@ -264,7 +268,7 @@ common = [f"env.physics={PHYSICS}", f"env.max_episode_steps={MAX_EPISODE_STEPS}"
 if (Path(RUN_DIR) / "summary.json").is_file():
     print(f"reusing the finished run in {RUN_DIR}")
 else:
-    train(["experiment=multigoal4", f"her_relabel_prob={HER_RELABEL_PROB}",
+    train([f"experiment={TRAIN_EXPERIMENT}", f"her_relabel_prob={HER_RELABEL_PROB}",
            f"total_env_steps={TOTAL_ENV_STEPS}", f"run_dir={RUN_DIR}", *common, *EXTRA])
 show(Path(RUN_DIR) / "test_curve.png")  # the paper's Fig. 7: multi-goal test reward'''),
         new_markdown_cell("## Test per goal\n\nOne vmapped rollout of the agent and the straight-line "

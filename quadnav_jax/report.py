@@ -315,6 +315,7 @@ def summarize_experiment(runs: Sequence[SeedRun], root: Path) -> dict[str, Any]:
         "eval_seed": first.final_eval.get("eval_seed"),
         "algo": (first.config.get("agent") or {}).get("algo"),
         "physics": (first.config.get("env") or {}).get("physics"),
+        "her_relabel_prob": first.config.get("her_relabel_prob"),
         "device": first.final_eval.get("device"),
         "controllers": {name: _controller_statistics(runs, name) for name in controller_names},
         "ratios": {},
@@ -495,9 +496,13 @@ def paper_rows(results: Mapping[str, Any]) -> list[tuple[str, str, str, str, str
                      "'very sensitive to the initial state'",
                      *ours("goalA", lambda e, p=pid: ((e.get("controllers") or {}).get(p) or {}).get("success_rate"),
                            percent=True)))
-    rows.append(("4 randomized goals + HER", "agent success rate", PAPER["multigoal4"],
-                 *ours("multigoal4", lambda e: _agent(e).get("success_rate"), percent=True)))
-    rows.append(("any goal + HER (beyond the paper)", "agent success rate", "-",
+    def her(name: str) -> str:
+        prob = experiments.get(name, {}).get("her_relabel_prob")
+        return "" if prob is None else (f", HER {prob:g}" if prob else ", no HER")
+
+    rows.append((f"4 randomized goals (paper: HER; ours{her('multigoal4')})", "agent success rate",
+                 PAPER["multigoal4"], *ours("multigoal4", lambda e: _agent(e).get("success_rate"), percent=True)))
+    rows.append((f"any goal (beyond the paper{her('anygoal')})", "agent success rate", "-",
                  *ours("anygoal", lambda e: _agent(e).get("success_rate"), percent=True)))
     rows += _extra_rows(results)
     return rows
