@@ -25,17 +25,18 @@ TINY = [
 @pytest.fixture(scope="module")
 def cli_run(tmp_path_factory):
     run_dir = tmp_path_factory.mktemp("cli") / "run"
+    cache = tmp_path_factory.mktemp("xla_cache")  # empty: this run compiles everything itself
     command = [sys.executable, "-m", "quadnav_jax.train", *TINY, "total_env_steps=320",
-               f"run_dir={run_dir}"]
-    env = dict(os.environ, JAX_PLATFORMS="cpu")
+               f"run_dir={run_dir}", f"compilation_cache_dir={cache}"]
+    env = dict(os.environ, JAX_PLATFORMS="cpu", JAX_LOG_COMPILES="1")
     result = subprocess.run(command, capture_output=True, text=True, timeout=900, env=env,
                             cwd=tmp_path_factory.mktemp("cwd"))
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
-    return run_dir, result.stdout
+    return run_dir, result.stdout, result.stderr
 
 
 def test_cli_writes_every_artifact(cli_run):
-    run_dir, stdout = cli_run
+    run_dir, stdout, _ = cli_run
     for name in ("config.json", "metrics.csv", "test_curve.csv", "test_curve.png", "best.json",
                  "final_eval.json", "summary.json", "loop_state.json"):
         assert (run_dir / name).is_file(), name
@@ -51,12 +52,26 @@ def test_cli_writes_every_artifact(cli_run):
     assert "agent" in stdout and "pid1" in stdout  # the comparison table was printed
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["transitions"] == 320 and summary["status"] == "finished"
+    # Where the time went: every part is measured and together they fit in the run's wall time.
+    parts = ("startup_s", "setup_s", "first_iteration_s", "eval_seconds", "checkpoint_seconds", "train_seconds")
+    assert all(summary[name] >= 0 for name in parts)
+    assert sum(summary[name] for name in parts) <= summary["wall_s"]
+
+
+def test_periodic_evaluation_compiles_once(cli_run):
+    """The evaluation is compiled ahead of time on a second thread; every periodic evaluation
+    (several in this run) and the first iteration's compile then reuse it: one compile each."""
+    run_dir, _, stderr = cli_run
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["evaluations"] >= 2
+    assert stderr.count("Compiling jit(evaluate)") == 1, stderr.count("Compiling jit(evaluate)")
+    assert stderr.count("Compiling jit(iteration)") == 1
 
 
 def test_saved_run_is_an_evaluate_controller(cli_run, tmp_path):
     from quadnav_jax.evaluate import main as evaluate_main
 
-    run_dir, _ = cli_run
+    run_dir, _, _ = cli_run
     report = evaluate_main(["experiment=goalA", "env.physics=rigid", "controllers=[pid2,agent]",
                             f"agent_run={run_dir}", "eval_seed=7", "final_eval_episodes=2",
                             "env.max_episode_steps=10", f"out={tmp_path}"])
@@ -69,7 +84,7 @@ def test_saved_run_is_an_evaluate_controller(cli_run, tmp_path):
 def test_existing_run_dir_needs_resume(cli_run):
     from quadnav_jax.config import ConfigError
 
-    run_dir, _ = cli_run
+    run_dir, _, _ = cli_run
     with pytest.raises(ConfigError, match="resume=true"):
         main([*TINY, "total_env_steps=320", f"run_dir={run_dir}"])
 
