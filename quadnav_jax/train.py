@@ -113,6 +113,8 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
                 train_seconds=0.0, eval_seconds=0.0, checkpoint_seconds=0.0)
     if config.resume:
         carry, loop = checkpoint.restore_latest(run_dir, jax.eval_shape(init, key))
+        for name in ("eval_seconds", "checkpoint_seconds"):  # absent from runs saved before they existed
+            loop.setdefault(name, 0.0)
         carry, iteration = shard_for_devices(carry, fns.iteration, config.num_envs)
         print(f"resumed {run_dir} at iteration {loop['iteration']} ({loop['transitions']} transitions)")
     log = _Log(run_dir)
