@@ -115,6 +115,13 @@ def time_static(make_call: Callable[[int], Callable[[], Any]], *, target_seconds
     return _repeat(call, steps, repeats, compile_seconds)
 
 
+def time_call(call: Callable[[], Any], *, repeats: int) -> Timing:
+    """Time an already compiled `call()` as it is (one step per call): one warm-up, then `repeats`
+    timed calls. For pieces that cannot take a step count (a whole training iteration)."""
+    _block(call())
+    return _repeat(call, 1, repeats, float("nan"))
+
+
 def _repeat(call: Callable[[], Any], steps: int, repeats: int, compile_seconds: float) -> Timing:
     walls, cpus = [], []
     for _ in range(repeats):

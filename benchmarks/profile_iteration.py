@@ -22,28 +22,25 @@ from __future__ import annotations
 import argparse
 import json
 import shlex
-import statistics
-import time
+import sys
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from quadnav_jax.cli import compose_run_config
-from quadnav_jax.config import replace
-from quadnav_jax.envs import AutoResetWrapper
-from quadnav_jax.training.loop import make_train_fns
+sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parents[1])]
+from benchlib import parse_ints, system_header, time_call  # noqa: E402
+
+from quadnav_jax.cli import compose_run_config  # noqa: E402
+from quadnav_jax.config import replace  # noqa: E402
+from quadnav_jax.envs import AutoResetWrapper  # noqa: E402
+from quadnav_jax.training.loop import make_train_fns  # noqa: E402
 
 
 def timed(fn, *args, repeats: int = 5) -> float:
-    """Median wall seconds of fn(*args) (compiled beforehand; results blocked on)."""
-    jax.block_until_ready(fn(*args))
-    times = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        jax.block_until_ready(fn(*args))
-        times.append(time.perf_counter() - started)
-    return statistics.median(times)
+    """Median wall seconds of fn(*args) (compiled beforehand), benchlib's method."""
+    return time_call(lambda: fn(*args), repeats=repeats).median
 
 
 def cost(compiled) -> tuple[float, float]:
@@ -95,9 +92,7 @@ def main() -> None:
     parser.add_argument("--trace", default="", help="write a jax.profiler trace of 3 iterations here")
     parser.add_argument("--json", default="")
     args = parser.parse_args()
-    device = jax.devices()[0]
-    print(f"jax {jax.__version__}, {device.platform}: {getattr(device, 'device_kind', '')}, "
-          f"{time.strftime('%Y-%m-%d %H:%M')}", flush=True)
+    print(system_header("profile_iteration"), flush=True)
     limits = ceilings(args.matmul_size, args.stream_mib * 2**20)
     print(f"ceilings: f32 matmul {limits['matmul_flops_per_s'] / 1e12:.2f} TFLOP/s, "
           f"stream {limits['stream_bytes_per_s'] / 1e9:.0f} GB/s "
@@ -173,8 +168,7 @@ def main() -> None:
                 print(f"trace of 3 iterations written to {args.trace}")
             except Exception as err:  # a profiler backend may be missing; the figures above stand
                 print(f"no trace: {type(err).__name__}: {err}")
-    envs = [int(v) for v in args.memory_envs.split(",")]
-    buffers = [int(v) for v in args.memory_buffers.split(",")]
+    envs, buffers = parse_ints(args.memory_envs), parse_ints(args.memory_buffers)
     grid = memory_grid(shlex.split(args.overrides[0]), envs, buffers)
     report["memory"] = grid
     print("\nmemory of the training state (from shapes): envs | buffer transitions | replay MB | envs MB | learner MB | total MB")

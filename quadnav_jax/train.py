@@ -108,6 +108,11 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
     eval_compile = concurrent.futures.ThreadPoolExecutor(1).submit(
         lambda: evaluate.lower(params_spec, eval_key).compile())
 
+    def run_evaluation(actor_params) -> dict[str, float]:
+        """The frozen policy on the periodic evaluation episodes (its compile awaited, not redone)."""
+        eval_compile.result()  # normally long done
+        return {k: float(v) for k, v in jax.device_get(evaluate(actor_params, eval_key)).items()}
+
     loop = dict(iteration=0, transitions=0, episodes=0, successes=0, next_eval=config.eval_every_episodes,
                 best_return=-float("inf"), best_success=0.0, time_to_solve_s=None, evaluations=0,
                 train_seconds=0.0, eval_seconds=0.0, checkpoint_seconds=0.0)
@@ -175,9 +180,7 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
                 loop["next_eval"] += config.eval_every_episodes * max(
                     1, (loop["episodes"] - loop["next_eval"]) // config.eval_every_episodes + 1)
                 eval_started = time.time()
-                eval_compile.result()  # normally long done
-                summary = {k: float(v) for k, v in jax.device_get(
-                    evaluate(carry.learner.actor_params, eval_key)).items()}
+                summary = run_evaluation(carry.learner.actor_params)
                 loop["eval_seconds"] += time.time() - eval_started
                 loop["evaluations"] += 1
                 log.row("test_curve", dict(episodes=loop["episodes"], transitions=loop["transitions"],
@@ -211,7 +214,7 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
             signal.signal(sig, handler)
     checkpoint.save_latest(run_dir, loop["iteration"], carry, loop)
     if loop["evaluations"] == 0 or status != "interrupted" and not (run_dir / "best.json").exists():
-        summary = {k: float(v) for k, v in jax.device_get(evaluate(carry.learner.actor_params, eval_key)).items()}
+        summary = run_evaluation(carry.learner.actor_params)
         checkpoint.save_best(run_dir, loop["iteration"], carry.learner.actor_params,
                              dict(summary, episodes=loop["episodes"], transitions=loop["transitions"]))
     log.close()
@@ -224,16 +227,17 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
 
 def train_seeds(config: RunConfig, run_dir: Path) -> dict[str, Any]:
     """Train `num_seeds` seeds at once: jax.jit(jax.vmap(make_train(config)))(keys)."""
-    from quadnav_jax.training import checkpoint
-    from quadnav_jax.training.loop import budget_iterations, make_train
-
     from tqdm import tqdm
+
+    from quadnav_jax.training import checkpoint
+    from quadnav_jax.training.loop import in_graph_schedule, make_train
 
     seeds = [config.seed + i for i in range(config.num_seeds)]
     keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds])
     print(f"training seeds {seeds} together (vmapped, in-graph evaluation)")
-    total = budget_iterations(config, config.num_envs * config.env_steps_per_iteration) \
-        * config.num_envs * config.env_steps_per_iteration
+    per_iteration = config.num_envs * config.env_steps_per_iteration
+    interval, num_evals = in_graph_schedule(config, per_iteration)
+    total = interval * num_evals * per_iteration  # what make_train runs, per seed
     bar = tqdm(total=total, unit=" steps/seed", disable=not config.progress_bar, dynamic_ncols=True,
                file=sys.stdout, mininterval=1.0 if sys.stdout.isatty() else 15.0)
 

@@ -271,6 +271,14 @@ def eval_interval_iterations(config: RunConfig, transitions_per_iteration: int) 
     return max(1, round(config.eval_every_episodes * typical_episode / transitions_per_iteration))
 
 
+def in_graph_schedule(config: RunConfig, transitions_per_iteration: int) -> tuple[int, int]:
+    """(iterations between evaluations, number of evaluations) of `make_train`: it runs
+    interval * num_evals iterations, the transition budget rounded down to whole blocks."""
+    total = budget_iterations(config, transitions_per_iteration)
+    interval = eval_interval_iterations(config, transitions_per_iteration)
+    return interval, max(1, total // interval)
+
+
 def split_seed_key(key: jax.Array) -> tuple[jax.Array, jax.Array]:
     """(init key, periodic-eval key) of a seed's key: one derivation for the Python loop of
     `train` and for `make_train`, so seed s is the same learner whether trained alone or vmapped."""
@@ -289,9 +297,7 @@ def make_train(config: RunConfig, progress: Callable[[Any, Any], None] | None = 
     fns = make_train_fns(config)
     if config.total_env_steps == 0:
         raise ValueError("make_train needs a transition budget (total_env_steps > 0)")
-    total = budget_iterations(config, fns.transitions_per_iteration)
-    interval = eval_interval_iterations(config, fns.transitions_per_iteration)
-    num_evals = max(1, total // interval)
+    interval, num_evals = in_graph_schedule(config, fns.transitions_per_iteration)
 
     def train(key: jax.Array) -> dict:
         init_key, eval_key = split_seed_key(key)
