@@ -51,6 +51,7 @@ def run_one(overrides: list[str], out_root: Path, timeout: float, cache_dir: Pat
         battery_ratio_to_straight_line=agent.get("battery_ratio_to_reference"),
         pid1_battery=pid["pid1"], pid2_battery=pid["pid2"],
         **{name: summary.get(name) for name in BREAKDOWN},
+        compile_work_s=summary.get("compile_work_s"),
     )
     return row
 
@@ -92,6 +93,13 @@ def main() -> None:
               f"{fmt(r['env_steps_per_s'], 0)} | {fmt(r['updates_per_s'], 0)} | {fmt(r['final_success'], 2)} | "
               f"{fmt(r['final_battery'])} | {fmt(r['battery_ratio_to_straight_line'], 3)} | "
               f"{fmt(r['pid1_battery'])} | {fmt(r['pid2_battery'])}")
+    print("\nrun | cache | compile work, summed over threads: tracing + lowering + XLA compile + cache loads s")
+    for r in rows:
+        work = r.get("compile_work_s") or {}
+        if work:
+            print(f"{r['overrides'] or '(defaults)'} | {r['cache']} | "
+                  + " + ".join(f"{work.get(k, 0.0):.1f}" for k in ("tracing_s", "lowering_s", "xla_compile_s",
+                                                                    "cache_load_s")))
 
 
 if __name__ == "__main__":

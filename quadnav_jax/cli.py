@@ -61,4 +61,6 @@ def enable_compilation_cache(config: RunConfig) -> None:
     path = Path(config.compilation_cache_dir).expanduser()
     path.mkdir(parents=True, exist_ok=True)
     jax.config.update("jax_compilation_cache_dir", str(path))
+    # Every compile, not only those over JAX's default 1 s: on a GPU the small ones add up too.
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 

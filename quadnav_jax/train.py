@@ -12,8 +12,10 @@ from __future__ import annotations
 import concurrent.futures
 import csv
 import json
+import os
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any, Sequence
@@ -25,6 +27,24 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 from quadnav_jax.config import ConfigError, RunConfig, replace  # noqa: E402
+
+# Seconds JAX spends turning the Python functions into executables, from its jax.monitoring
+# events, summed over threads (compiles overlap, so the sum can exceed the wall time they took).
+COMPILE_EVENTS = {
+    "/jax/core/compile/jaxpr_trace_duration": "tracing_s",
+    "/jax/core/compile/jaxpr_to_mlir_module_duration": "lowering_s",
+    "/jax/core/compile/backend_compile_duration": "xla_compile_s",
+    "/jax/compilation_cache/cache_retrieval_time_sec": "cache_load_s",
+}
+compile_work = dict.fromkeys(COMPILE_EVENTS.values(), 0.0)
+
+
+def _count_compile_work(event: str, duration: float, **_) -> None:
+    if event in COMPILE_EVENTS:
+        compile_work[COMPILE_EVENTS[event]] += duration
+
+
+jax.monitoring.register_event_duration_secs_listener(_count_compile_work)
 
 
 class _StopFlag:
@@ -96,32 +116,40 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
     fns = make_train_fns(config)
     key, _ = split_seed_key(jax.random.PRNGKey(config.seed))  # the same learner as make_train's seed
     init = jax.jit(fns.init)
-    carry = init(key)
-    carry, iteration = shard_for_devices(carry, fns.iteration, config.num_envs)
+    carry_spec = jax.eval_shape(init, key)
+    place, iteration = shard_for_devices(carry_spec, fns.iteration, config.num_envs)
     evaluate = jax.jit(fns.evaluate)
     eval_key = jax.random.PRNGKey(config.eval_seed + 1)  # periodic eval never sees the final test
-    # Compile the evaluation on a second thread while the first iteration compiles on this one
-    # (XLA compiles outside the GIL); the AOT compile fills jit's cache, so `evaluate` then hits it.
-    # Shapes are taken now: the iteration donates (deletes) the carry's arrays.
-    params_spec = jax.tree_util.tree_map(
-        lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype), carry.learner.actor_params)
-    eval_compile = concurrent.futures.ThreadPoolExecutor(1).submit(
-        lambda: evaluate.lower(params_spec, eval_key).compile())
+    # Compile init, the iteration and the evaluation on parallel threads (XLA compiles outside
+    # the GIL): start-up then costs about the longest compile, not the sum. With few cores the
+    # compiles slow each other down, so at most one thread per two cores. Each AOT compile fills
+    # jit's cache, so the calls below reuse it; each call first awaits its compile.
+    compiling = concurrent.futures.ThreadPoolExecutor(min(3, max(1, len(os.sched_getaffinity(0)) // 2)))
+    compiled = {}
+    if not config.resume:
+        compiled["init"] = compiling.submit(lambda: init.lower(key).compile())
+    compiled["iteration"] = compiling.submit(lambda: iteration.lower(carry_spec).compile())
+    compiled["evaluate"] = compiling.submit(
+        lambda: evaluate.lower(carry_spec.learner.actor_params, eval_key).compile())
+    compiling.shutdown(wait=False)
 
     def run_evaluation(actor_params) -> dict[str, float]:
         """The frozen policy on the periodic evaluation episodes (its compile awaited, not redone)."""
-        eval_compile.result()  # normally long done
+        compiled["evaluate"].result()  # normally long done
         return {k: float(v) for k, v in jax.device_get(evaluate(actor_params, eval_key)).items()}
 
     loop = dict(iteration=0, transitions=0, episodes=0, successes=0, next_eval=config.eval_every_episodes,
                 best_return=-float("inf"), best_success=0.0, time_to_solve_s=None, evaluations=0,
                 train_seconds=0.0, eval_seconds=0.0, checkpoint_seconds=0.0)
     if config.resume:
-        carry, loop = checkpoint.restore_latest(run_dir, jax.eval_shape(init, key))
+        carry, loop = checkpoint.restore_latest(run_dir, carry_spec)
         for name in ("eval_seconds", "checkpoint_seconds"):  # absent from runs saved before they existed
             loop.setdefault(name, 0.0)
-        carry, iteration = shard_for_devices(carry, fns.iteration, config.num_envs)
         print(f"resumed {run_dir} at iteration {loop['iteration']} ({loop['transitions']} transitions)")
+    else:
+        compiled["init"].result()
+        carry = init(key)
+    carry = place(carry)
     log = _Log(run_dir)
     # Where the wall time goes before the first iteration (the time-to-solve benchmark prints it).
     loop["startup_s"] = setup_started - PROCESS_START  # interpreter, imports, config
@@ -144,6 +172,7 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
             if not total_iterations and loop["episodes"] >= config.total_episodes:
                 break
             started = time.time()
+            compiled["iteration"].result()
             carry, metrics = iteration(carry)
             metrics = jax.device_get(metrics)
             if loop["iteration"] > 0 or config.resume:  # the first call compiles: not a rate
@@ -218,6 +247,7 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
         checkpoint.save_best(run_dir, loop["iteration"], carry.learner.actor_params,
                              dict(summary, episodes=loop["episodes"], transitions=loop["transitions"]))
     log.close()
+    loop["compile_work_s"] = dict(compile_work)  # this process's, before the final comparison
     seconds = max(loop["train_seconds"], 1e-9)
     timed = loop.get("timed_iterations", 0)
     rates = dict(env_steps_per_s=timed * fns.transitions_per_iteration / seconds,
@@ -288,6 +318,8 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     from quadnav_jax.cli import apply_overrides, compose_run_config, enable_compilation_cache
     from quadnav_jax.training import checkpoint
 
+    # Bring up the accelerator (seconds on a GPU) while the config is composed and the rest imported.
+    threading.Thread(target=jax.devices, daemon=True).start()
     argv = list(sys.argv[1:] if argv is None else argv)
     config = compose_run_config(argv)
     run_dir = resolve_run_dir(config)

@@ -24,7 +24,7 @@ from quadnav_jax.envs.battery import battery_drain
 from quadnav_jax.envs.reward import navigation_reward
 from quadnav_jax.physics import make_physics, quadrotor_spec
 from quadnav_jax.physics.base import VehicleParams
-from quadnav_jax.physics.rotations import euler_to_quat, tilt_angle
+from quadnav_jax.physics.rotations import cos_tilt, euler_to_quat
 
 # Termination reasons, as stored in metrics["termination"] (0 while the episode runs).
 RUNNING, SUCCESS, CRASH, UNSTABLE, BATTERY_EMPTY, OUT_OF_BOUNDS, TIME_LIMIT, INVALID_ACTION = range(8)
@@ -260,7 +260,7 @@ class QuadNavEnv(Env):
         vehicle = quad.vehicle
 
         def substep(carry, _):
-            physics, integral, abs_velocity_sum, min_height, max_tilt = carry
+            physics, integral, abs_velocity_sum, min_height, min_cos_tilt = carry
             kinematics = self.physics.kinematics(physics)
             thrusts, integral = self.controller(kinematics, command, integral)
             physics = self.physics.step(physics, thrusts * vehicle.thrust_scale, vehicle)
@@ -270,14 +270,16 @@ class QuadNavEnv(Env):
                 integral,
                 abs_velocity_sum + jnp.abs(kinematics.velocity),
                 jnp.minimum(min_height, kinematics.position[2]),
-                jnp.maximum(max_tilt, tilt_angle(kinematics.quat)),
+                jnp.minimum(min_cos_tilt, cos_tilt(kinematics.quat)),
             )
             return carry, None
 
         init = (quad.physics, quad.controller_integral, jnp.zeros(3), jnp.asarray(jnp.inf),
-                jnp.zeros(()))
-        (physics, integral, abs_velocity_sum, min_height, max_tilt), _ = jax.lax.scan(
+                jnp.ones(()))
+        (physics, integral, abs_velocity_sum, min_height, min_cos_tilt), _ = jax.lax.scan(
             substep, init, None, length=self.substeps)
+        # The largest tilt of the substeps; arccos is decreasing, so it is taken once, after the loop.
+        max_tilt = jnp.arccos(jnp.clip(min_cos_tilt, -1.0, 1.0))
         return physics, integral, abs_velocity_sum / self.substeps, min_height, max_tilt
 
     def _metrics(self, quad: QuadState, termination, drain, commanded, measured, velocity=None):

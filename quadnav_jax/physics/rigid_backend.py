@@ -88,18 +88,21 @@ def _quat_multiply(a: jnp.ndarray, b: jnp.ndarray) -> jnp.ndarray:
 def quat_integrate(quat: jnp.ndarray, omega: jnp.ndarray, dt: float) -> jnp.ndarray:
     """Rotate `quat` by body rates `omega` over `dt` (exact exponential map, as MuJoCo), renormalised.
 
-    Written so that value and gradient stay finite at omega = 0 (the vehicle at rest).
+    Written so that value and gradient stay finite at omega = 0 (the vehicle at rest). Sums are
+    spelled out (no reductions), so that under vmap the whole step stays one elementwise kernel.
     """
-    squared = jnp.sum(omega * omega, axis=-1, keepdims=True)
+    wx, wy, wz = omega[..., 0], omega[..., 1], omega[..., 2]
+    squared = wx * wx + wy * wy + wz * wz
     spinning = squared > 0
     rate = jnp.sqrt(jnp.where(spinning, squared, 1.0))
     half_angle = 0.5 * dt * rate
     # sin(|w| dt / 2) / |w| tends to dt / 2 as |w| -> 0.
     sin_over_rate = jnp.where(spinning, jnp.sin(half_angle) / rate, 0.5 * dt)
     cos_half = jnp.where(spinning, jnp.cos(half_angle), 1.0)
-    delta = jnp.concatenate([cos_half, sin_over_rate * omega], axis=-1)
+    delta = jnp.stack([cos_half, sin_over_rate * wx, sin_over_rate * wy, sin_over_rate * wz], axis=-1)
     rotated = _quat_multiply(quat, delta)
-    return rotated * jax.lax.rsqrt(jnp.sum(rotated * rotated, axis=-1, keepdims=True))
+    rw, rx, ry, rz = (rotated[..., i] for i in range(4))
+    return rotated * jax.lax.rsqrt(rw * rw + rx * rx + ry * ry + rz * rz)[..., None]
 
 
 class RigidPhysics:
@@ -111,11 +114,12 @@ class RigidPhysics:
         _check_model_fits(model, spec.body_id)
         self.timestep = spec.timestep
         self.rest_height = spec.rest_height
-        self._mass = jnp.float32(spec.mass)
-        self._inertia = jnp.asarray(spec.inertia, jnp.float32)
-        self._gravity = jnp.asarray(model.opt.gravity, jnp.float32)  # the full vector, world frame
+        # Constants as Python floats, folded into the elementwise kernel of the step.
+        self._mass = float(spec.mass)
+        self._inertia = tuple(float(v) for v in spec.inertia)
+        self._gravity = tuple(float(v) for v in model.opt.gravity)  # the full vector, world frame
         # Rows 1-3 of the mixer: body torque [tau_x, tau_y, tau_z] per newton of each rotor's thrust.
-        self._torque_per_thrust = jnp.asarray(spec.mixer_matrix()[1:], jnp.float32)  # [3, rotors]
+        self._torque_per_thrust = tuple(tuple(float(c) for c in row) for row in spec.mixer_matrix()[1:])
         # MuJoCo clamps a ctrllimited actuator's control to ctrlrange; so must we (thrust_scale > 1
         # cannot push a rotor past its limit in either backend).
         limited = bool(np.all(model.actuator_ctrllimited))
@@ -139,20 +143,24 @@ class RigidPhysics:
     ) -> tuple[jnp.ndarray, jnp.ndarray]:
         """Linear acceleration (world) and angular acceleration (body) in flight (no floor)."""
         thrusts = jnp.clip(motor_thrusts, self._thrust_low, self._thrust_high)
-        # [..., 1]: works per env under vmap and on a leading batch axis alike.
-        scale = jnp.asarray(vehicle.mass_scale, jnp.float32)[..., None]
+        rotors = [thrusts[..., i] for i in range(thrusts.shape[-1])]
+        scale = jnp.asarray(vehicle.mass_scale, jnp.float32)
         mass = self._mass * scale
-        inertia = self._inertia * scale  # uniform density: inertia scales with mass
+        inertia = [value * scale for value in self._inertia]  # uniform density: inertia scales with mass
         w, x, y, z = (state.quat[..., i] for i in range(4))
         # Third column of the rotation matrix: the body z axis (rotor axis) in world coordinates.
-        body_z = jnp.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], -1)
-        collective = jnp.sum(thrusts, axis=-1, keepdims=True)
-        linear = body_z * (collective / mass) + self._gravity
-        # An elementwise multiply-and-sum instead of a 3x4 matmul keeps the step one fused kernel.
-        torque = jnp.sum(self._torque_per_thrust * thrusts[..., None, :], axis=-1)
-        omega = state.angular_velocity
-        angular = (torque - jnp.cross(omega, inertia * omega)) / inertia
-        return linear, angular
+        body_z = (2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y))
+        acceleration = sum(rotors) / mass
+        linear = [axis * acceleration + g for axis, g in zip(body_z, self._gravity)]
+        # Spelled-out sums instead of a 3x4 matmul or reductions: the step stays one fused kernel.
+        torque = [sum(c * f for c, f in zip(row, rotors) if c != 0.0) for row in self._torque_per_thrust]
+        omega = [state.angular_velocity[..., i] for i in range(3)]
+        momentum = [i * o for i, o in zip(inertia, omega)]
+        gyroscopic = (omega[1] * momentum[2] - omega[2] * momentum[1],
+                      omega[2] * momentum[0] - omega[0] * momentum[2],
+                      omega[0] * momentum[1] - omega[1] * momentum[0])
+        angular = [(t - g) / i for t, g, i in zip(torque, gyroscopic, inertia)]
+        return jnp.stack(linear, axis=-1), jnp.stack(angular, axis=-1)
 
     def step(self, state: RigidState, motor_thrusts: jnp.ndarray, vehicle: VehicleParams) -> RigidState:
         """One semi-implicit Euler step (velocity, then position) with the crude ground model.

@@ -28,8 +28,12 @@ def euler_to_quat(roll: jnp.ndarray, pitch: jnp.ndarray, yaw: jnp.ndarray) -> jn
     )
 
 
+def cos_tilt(quat: jnp.ndarray) -> jnp.ndarray:
+    """Cosine of the angle between the body z axis and the world z axis (no transcendental)."""
+    x, y = quat[..., 1], quat[..., 2]
+    return 1 - 2 * (x * x + y * y)
+
+
 def tilt_angle(quat: jnp.ndarray) -> jnp.ndarray:
     """Angle between the body z axis and the world z axis (radians)."""
-    w, x, y, _ = quat[..., 0], quat[..., 1], quat[..., 2], quat[..., 3]
-    cos_tilt = 1 - 2 * (x * x + y * y)
-    return jnp.arccos(jnp.clip(cos_tilt, -1.0, 1.0))
+    return jnp.arccos(jnp.clip(cos_tilt(quat), -1.0, 1.0))

@@ -19,7 +19,9 @@ SCRIPT = textwrap.dedent("""
     def counted(carry):
         traces.append(1)
         return fns.iteration(carry)
-    carry, step = shard_for_devices(jax.jit(fns.init)(jax.random.PRNGKey(0)), counted, 4)
+    init = jax.jit(fns.init)
+    place, step = shard_for_devices(jax.eval_shape(init, jax.random.PRNGKey(0)), counted, 4)
+    carry = place(init(jax.random.PRNGKey(0)))
     for _ in range(3):
         carry, metrics = step(carry)
     obs = carry.env_state.obs
