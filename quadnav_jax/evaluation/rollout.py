@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import functools
-from typing import Mapping
+from typing import Mapping, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -70,6 +70,48 @@ def run_episode(env: QuadNavEnv, controller: Controller, params, state, key: jax
         battery=jnp.concatenate([state.metrics["battery"][None], rec["battery"]]),
         alive=rec["alive"],
     )
+
+
+class EpisodeOutcome(NamedTuple):
+    """What the periodic evaluation of training needs of a batch of episodes ([N] each)."""
+
+    success: jnp.ndarray
+    episode_return: jnp.ndarray
+    battery_used: jnp.ndarray
+    steps_run: jnp.ndarray  # [] control steps the loop ran: the longest episode's length
+
+
+def run_episodes_until_done(env: QuadNavEnv, controller: Controller, params, states, key: jax.Array,
+                            num_steps: int) -> EpisodeOutcome:
+    """The outcomes `run_episode` gives for a batch of episodes (`states` batched over N, `key`
+    split the same way: one key per episode), without the trajectories, in a `lax.while_loop`
+    that stops once every episode has ended: a 40-step goal-A flight does not pay for the
+    150-step time limit, and a crashing early policy costs a few steps."""
+    num_episodes = states.obs.shape[0]
+    step_keys = jax.vmap(lambda k: jax.random.split(k, num_steps))(jax.random.split(key, num_episodes))
+    act = jax.vmap(controller.act, in_axes=(None, 0, 0, 0))
+    step = jax.vmap(env.step)
+
+    def body(carry):
+        t, env_state, controller_state, done, episode_return = carry
+        action, next_controller_state = act(params, env_state.obs, controller_state, step_keys[:, t])
+        stepped = step(env_state, action)
+        keep = lambda new, old: jnp.where(  # noqa: E731 - freeze finished episodes
+            done.reshape(done.shape + (1,) * (new.ndim - 1)), old, new)
+        env_state = jax.tree_util.tree_map(keep, stepped, env_state)
+        controller_state = jax.tree_util.tree_map(keep, next_controller_state, controller_state)
+        episode_return = episode_return + jnp.where(done, 0.0, stepped.reward)
+        return t + 1, env_state, controller_state, done | (stepped.done > 0), episode_return
+
+    def running(carry):
+        t, _, _, done, _ = carry
+        return (t < num_steps) & ~jnp.all(done)
+
+    init = (jnp.zeros((), jnp.int32), states, jax.vmap(controller.init_state)(states.obs),
+            jnp.zeros(num_episodes, bool), jnp.zeros(num_episodes))
+    steps_run, final, _, _, episode_return = jax.lax.while_loop(running, body, init)
+    return EpisodeOutcome(success=final.metrics["termination"] == SUCCESS, episode_return=episode_return,
+                          battery_used=final.metrics["battery_used"], steps_run=steps_run)
 
 
 @functools.partial(jax.jit, static_argnames=("env", "controllers", "num_episodes", "num_steps"))

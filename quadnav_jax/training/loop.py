@@ -23,7 +23,7 @@ from quadnav_jax.config import RunConfig
 from quadnav_jax.envs import AutoResetWrapper, QuadNavEnv
 from quadnav_jax.envs.quadnav_env import BATTERY_EMPTY, CRASH, INVALID_ACTION, OUT_OF_BOUNDS, SUCCESS, UNSTABLE
 from quadnav_jax.evaluation.registry import make_policy_controller
-from quadnav_jax.evaluation.rollout import run_episode
+from quadnav_jax.evaluation.rollout import run_episodes_until_done
 from quadnav_jax.training.replay import StoredTransition, as_batch, make_replay_buffer
 
 # HER samples, for every minibatch row, this many consecutive steps of one env: row t = 0 is the
@@ -226,9 +226,8 @@ def make_train_fns(config: RunConfig) -> TrainFns:
         """Frozen policy, no noise, `eval_episodes` fresh episodes (section 3.4)."""
         reset_key, act_key = jax.random.split(key)
         states = jax.vmap(env.reset)(jax.random.split(reset_key, config.eval_episodes))
-        episodes = jax.vmap(lambda s, k: run_episode(
-            env, agent_controller, actor_params, s, k, config.env.max_episode_steps))(
-            states, jax.random.split(act_key, config.eval_episodes))
+        episodes = run_episodes_until_done(env, agent_controller, actor_params, states, act_key,
+                                           config.env.max_episode_steps)
         success = episodes.success.astype(jnp.float32)
         return dict(
             eval_return=jnp.mean(episodes.episode_return),
