@@ -124,7 +124,8 @@ def train_single(config: RunConfig, run_dir: Path) -> dict[str, Any]:
     # the GIL): start-up then costs about the longest compile, not the sum. With few cores the
     # compiles slow each other down, so at most one thread per two cores. Each AOT compile fills
     # jit's cache, so the calls below reuse it; each call first awaits its compile.
-    compiling = concurrent.futures.ThreadPoolExecutor(min(3, max(1, len(os.sched_getaffinity(0)) // 2)))
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    compiling = concurrent.futures.ThreadPoolExecutor(min(3, max(1, cores // 2)))
     compiled = {}
     if not config.resume:
         compiled["init"] = compiling.submit(lambda: init.lower(key).compile())
