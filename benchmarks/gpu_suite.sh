@@ -22,12 +22,12 @@ step tts_seed0 200 python3 benchmarks/train_time_to_solve.py --warm --out /tmp/t
 step profile 120 python3 benchmarks/profile_iteration.py --overrides "env.physics=rigid" "" "preset=gpu" \
     --trace /tmp/trace --json "$OUT/profile.json"
 tar -czf "$OUT/trace.tgz" -C /tmp trace 2>/dev/null
-# Two more seeds of the default (MJX), cold: how typical seed 0 is.
-step tts_seeds12 160 python3 benchmarks/train_time_to_solve.py --out /tmp/tts12 --timeout 78 \
-    --runs "seed=1 total_env_steps=100000" "seed=2 total_env_steps=100000" --json "$OUT/tts_seeds12.json"
 # The env around the rigid step (component-wise controller) at large batches.
 step env_rigid 45 python3 benchmarks/env_throughput.py --backends rigid --batch-sizes 131072,1M --largest-first \
     --target-seconds 0.3 --repeats 3 --time-budget 30 --json "$OUT/env_rigid.json"
+# Two more seeds of the default (MJX), cold: how typical seed 0 is.
+step tts_seeds12 160 python3 benchmarks/train_time_to_solve.py --out /tmp/tts12 --timeout 78 \
+    --runs "seed=1 total_env_steps=100000" "seed=2 total_env_steps=100000" --json "$OUT/tts_seeds12.json"
 # Compile time without XLA's GEMM autotuning (rigid, cold).
 XLA_FLAGS=--xla_gpu_autotune_level=0 step tts_noautotune 45 python3 benchmarks/train_time_to_solve.py \
     --out /tmp/tts_na --timeout 42 --runs "env.physics=rigid" --json "$OUT/tts_noautotune.json"
