@@ -16,15 +16,15 @@ step() {  # step NAME SECONDS COMMAND...: run for at most SECONDS, its output in
     timeout "$seconds" "$@" 2>&1 | grep -v 'import warp\|import mujoco_warp' | tee "$OUT/$name.txt"
 }
 # Time to solve goal A, seed 0, cold and warm compilation cache: rigid, then MJX (the default).
-step tts_seed0 200 python3 benchmarks/train_time_to_solve.py --warm --out /tmp/tts0 --timeout 120 \
+step tts_seed0 170 python3 benchmarks/train_time_to_solve.py --warm --out /tmp/tts0 --timeout 120 \
     --runs "env.physics=rigid" "total_env_steps=100000" --json "$OUT/tts_seed0.json"
+# The env around the rigid step (component-wise controller) at large batches.
+step env_rigid 40 python3 benchmarks/env_throughput.py --backends rigid --batch-sizes 131072,1M --largest-first \
+    --target-seconds 0.3 --repeats 3 --time-budget 25 --json "$OUT/env_rigid.json"
 # Where an iteration's time goes, against the card's measured ceilings; a profiler trace.
-step profile 120 python3 benchmarks/profile_iteration.py --overrides "env.physics=rigid" "" "preset=gpu" \
+step profile 110 python3 benchmarks/profile_iteration.py --overrides "env.physics=rigid" "" \
     --trace /tmp/trace --json "$OUT/profile.json"
 tar -czf "$OUT/trace.tgz" -C /tmp trace 2>/dev/null
-# The env around the rigid step (component-wise controller) at large batches.
-step env_rigid 45 python3 benchmarks/env_throughput.py --backends rigid --batch-sizes 131072,1M --largest-first \
-    --target-seconds 0.3 --repeats 3 --time-budget 30 --json "$OUT/env_rigid.json"
 # Two more seeds of the default (MJX), cold: how typical seed 0 is.
 step tts_seeds12 160 python3 benchmarks/train_time_to_solve.py --out /tmp/tts12 --timeout 78 \
     --runs "seed=1 total_env_steps=100000" "seed=2 total_env_steps=100000" --json "$OUT/tts_seeds12.json"
