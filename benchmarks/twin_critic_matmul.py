@@ -1,0 +1,81 @@
+"""Twin critics as two Dense stacks (the project's TwinCritic) against one stack of both critics'
+parameters applied with `jax.vmap` (batched matmuls, half the ops). Times the gradient of a
+critic regression loss at the `fast` preset's batch and widths, 64 gradient steps per call.
+
+    python benchmarks/twin_critic_matmul.py [--batch-sizes 256,4096]
+
+The question it answers (BENCHMARKS.md "What to speed up next"): would batching the two critics
+speed up the learner update?
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+
+sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parents[1])]
+from benchlib import parse_ints, print_table, system_header, time_loop  # noqa: E402
+
+from quadnav_jax.agents.networks import Critic, TwinCritic  # noqa: E402
+from quadnav_jax.config import AgentConfig, RunConfig  # noqa: E402
+
+OBS_DIM, ACTION_DIM, LEARNING_RATE = 7, 3, 1e-6
+
+
+def gradient_loops(batch: int, hidden: tuple[int, ...]):
+    """(two-stack loop, stacked-params loop, their states): each runs n plain SGD steps."""
+    keys = jax.random.split(jax.random.PRNGKey(0), 3)
+    obs = jax.random.normal(keys[0], (batch, OBS_DIM))
+    action = jax.random.uniform(keys[1], (batch, ACTION_DIM), minval=-1.0, maxval=1.0)
+    target = jax.random.normal(keys[2], (batch,))
+    twin = TwinCritic(hidden)
+    params = twin.init(keys[0], obs, action)
+    single = Critic(hidden)
+    stacked = jax.tree.map(lambda a, b: jnp.stack([a, b]),
+                           {"params": params["params"]["critic_0"]},
+                           {"params": params["params"]["critic_1"]})
+
+    def loss_two(p):
+        q1, q2 = twin.apply(p, obs, action)
+        return jnp.mean((q1 - target) ** 2) + jnp.mean((q2 - target) ** 2)
+
+    def loss_stacked(p):
+        q = jax.vmap(lambda one: single.apply(one, obs, action))(p)
+        return jnp.sum(jnp.mean((q - target) ** 2, axis=-1))
+
+    # Same function, two layouts: checked before anything is timed.
+    assert abs(float(loss_two(params)) - float(loss_stacked(stacked))) < 1e-5 * (1 + float(loss_two(params)))
+
+    def sgd_loop(loss):
+        def loop(p, n):
+            step = lambda _, p: jax.tree.map(lambda x, g: x - LEARNING_RATE * g, p, jax.grad(loss)(p))
+            return jax.lax.fori_loop(0, n, step, p)
+        return loop
+
+    return (sgd_loop(loss_two), params), (sgd_loop(loss_stacked), stacked)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--batch-sizes", default=str(RunConfig().batch_size))
+    parser.add_argument("--target-seconds", type=float, default=0.3)
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    hidden = tuple(AgentConfig().critic_hidden_sizes)
+    print(system_header(f"twin critic: two stacks vs vmapped stacked params, hidden {hidden}"))
+    rows = []
+    for batch in parse_ints(args.batch_sizes):
+        (two, p_two), (stacked, p_stacked) = gradient_loops(batch, hidden)
+        t_two = time_loop(two, p_two, target_seconds=args.target_seconds, repeats=args.repeats)
+        t_stacked = time_loop(stacked, p_stacked, target_seconds=args.target_seconds, repeats=args.repeats)
+        per_two, per_stacked = t_two.median / t_two.steps, t_stacked.median / t_stacked.steps
+        rows.append([batch, f"{per_two * 1e3:.3f}", f"{per_stacked * 1e3:.3f}", f"{per_two / per_stacked:.2f}"])
+    print_table(["batch", "two stacks ms/grad", "stacked (vmap) ms/grad", "speed-up"], rows)
+
+
+if __name__ == "__main__":
+    main()
