@@ -127,6 +127,19 @@ def test_unfinished_and_duplicate_runs_are_warned_about(runs_root, tmp_path):
     assert (tmp_path / "out" / "results_table.md").is_file()
 
 
+def test_runs_behind_symbolic_links_are_found_once(runs_root, tmp_path):
+    kept = tmp_path / "kept_elsewhere"
+    shutil.copytree(runs_root / "goalA" / "seed0", kept / "seed0", ignore=shutil.ignore_patterns("checkpoints"))
+    root = tmp_path / "runs"
+    root.mkdir()
+    (root / "goalA").symlink_to(kept, target_is_directory=True)
+    (kept / "loop").symlink_to(root, target_is_directory=True)  # a link back up: must not loop
+    found = report.find_files(root, report.FINAL_EVAL)
+    assert found == [root / "goalA" / "seed0" / report.FINAL_EVAL]
+    groups, _ = report.discover_runs(root)
+    assert [run.seed for run in groups["goalA"]] == [0]
+
+
 def test_an_empty_folder_reports_every_experiment_as_not_run(tmp_path):
     results = report.main(["--runs", str(tmp_path), "--out", str(tmp_path / "out")])
     assert all(e == {"status": "not run"} for e in results["experiments"].values())
