@@ -1,0 +1,117 @@
+"""Where an env step's time goes, layer by layer: why the full env runs below its bare physics.
+
+For one backend and each batch size, times one control step (`env.substeps` physics substeps) of
+all envs built up in layers (method: benchmarks/benchlib.py), each layer its own compiled loop:
+  1. bare physics: `env.substeps` physics steps at hover thrust (env_throughput's "bare");
+  2. + controller: the cascaded velocity controller before every substep (physics_throughput's
+     "rigid+ctrl" for the rigid backend);
+  3. the env step: `QuadNavEnv.step` (controller, physics and the per-substep bookkeeping of
+     speed, height and tilt; then battery eq. 3, reward eq. 4, terminations, observation), no reset;
+  4. reset alone: `QuadNavEnv.reset` of every env (the fresh episode auto-reset draws each step);
+  5. the training env: `AutoResetWrapper(QuadNavEnv).step` (3 + 4 + selecting where done).
+Each row's increment over the one before is what that layer costs.
+
+    python benchmarks/env_step_breakdown.py --backend rigid --batch-sizes 1000,10000
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+
+sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parents[1])]
+from benchlib import parse_ints, print_table, system_header, time_loop  # noqa: E402
+from env_throughput import bare_physics_loop, full_env_loop  # noqa: E402
+
+from quadnav_jax.config import EnvConfig  # noqa: E402
+from quadnav_jax.envs import QuadNavEnv  # noqa: E402
+from quadnav_jax.physics.base import VehicleParams  # noqa: E402
+
+
+def controller_physics_loop(env: QuadNavEnv, batch: int):
+    """(loop, state): n vmapped substeps of controller + physics, hover command (zero velocity)."""
+    physics, controller = env.physics, env.controller
+    state = bare_physics_loop(env, batch)[1]
+    nominal = VehicleParams(mass_scale=jnp.float32(1.0), thrust_scale=jnp.float32(1.0))
+    command = jnp.zeros(3)
+
+    def substep(physics_state, integral):
+        thrusts, integral = controller(physics.kinematics(physics_state), command, integral)
+        return physics.step(physics_state, thrusts, nominal), integral
+
+    step = jax.vmap(substep)
+    return (lambda carry, n: jax.lax.fori_loop(0, n, lambda i, c: step(*c), carry),
+            (state, jnp.zeros((batch, 3))))
+
+
+def env_without_reset_loop(env: QuadNavEnv, batch: int):
+    """(loop, state): n vmapped `QuadNavEnv.step` calls (no auto-reset) with varying commands."""
+    states = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), batch))
+    phases = jax.random.uniform(jax.random.PRNGKey(1), (batch, 3), maxval=2 * jnp.pi)
+    step = jax.vmap(env.step)
+
+    def loop(carry, n):
+        def body(i, carry):
+            states, phases = carry
+            return step(states, jnp.sin(0.3 * i + phases)), phases
+        return jax.lax.fori_loop(0, n, body, carry)
+
+    return loop, (states, phases)
+
+
+def reset_loop(env: QuadNavEnv, batch: int):
+    """(loop, keys): n vmapped resets, each from the keys the previous one left (as auto-reset)."""
+    reset = jax.vmap(env.reset)
+    keys = jax.random.split(jax.random.PRNGKey(0), batch)
+    return (lambda keys, n: jax.lax.fori_loop(0, n, lambda i, k: reset(k).pipeline_state.rng, keys),
+            keys)
+
+
+def main(argv: list[str] | None = None) -> list[dict]:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--backend", default="rigid", choices=("rigid", "mjx"))
+    parser.add_argument("--batch-sizes", default="1000,10000")
+    parser.add_argument("--target-seconds", type=float, default=0.5)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--json", default="")
+    args = parser.parse_args(argv)
+    env = QuadNavEnv(EnvConfig(physics=args.backend))
+    substeps = env.substeps
+    print(system_header(f"env_step_breakdown: one control step ({substeps} substeps), {args.backend}"))
+    layers = (  # name, builder, loop iterations per control step
+        ("1. bare physics", bare_physics_loop, substeps),
+        ("2. + controller", controller_physics_loop, substeps),
+        ("3. env step (no reset)", env_without_reset_loop, 1),
+        ("4. reset alone", reset_loop, 1),
+        ("5. auto-reset env step", full_env_loop, 1),
+    )
+    rows, table = [], []
+    for batch in parse_ints(args.batch_sizes):
+        previous = None
+        for name, build, per_control_step in layers:
+            loop, state = build(env, batch)
+            timing = time_loop(loop, state, target_seconds=args.target_seconds, repeats=args.repeats,
+                               first_steps=per_control_step)
+            ms = timing.median / timing.steps * per_control_step * 1e3
+            increment = "" if previous is None or name.startswith("4") else f"{ms - previous:+.2f}"
+            rows.append(dict(batch=batch, layer=name, ms_per_control_step=ms,
+                             cpu_over_wall=timing.cpu_median / timing.median))
+            table.append([batch, name, f"{ms:.3f}", increment, f"{timing.cpu_median / timing.median:.2f}"])
+            if not name.startswith("4"):
+                previous = ms
+        bare, full = rows[-5]["ms_per_control_step"], rows[-1]["ms_per_control_step"]
+        table.append([batch, "env / bare (rate)", f"{bare / full:.2f}", "", ""])
+    print_table(["batch", "layer", "ms per control step", "over the layer above", "cpu/wall"], table)
+    print("(the increment of 5 is over 3: the reset and the select where done)")
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1))
+    return rows
+
+
+if __name__ == "__main__":
+    main()
