@@ -5,10 +5,12 @@ all envs built up in layers (method: benchmarks/benchlib.py), each layer its own
   1. bare physics: `env.substeps` physics steps at hover thrust (env_throughput's "bare");
   2. + controller: the cascaded velocity controller before every substep (physics_throughput's
      "rigid+ctrl" for the rigid backend);
-  3. the env step: `QuadNavEnv.step` (controller, physics and the per-substep bookkeeping of
-     speed, height and tilt; then battery eq. 3, reward eq. 4, terminations, observation), no reset;
-  4. reset alone: `QuadNavEnv.reset` of every env (the fresh episode auto-reset draws each step);
-  5. the training env: `AutoResetWrapper(QuadNavEnv).step` (3 + 4 + selecting where done).
+  3. the env's substep loop (`QuadNavEnv._fly`: 2 plus the per-substep bookkeeping of speed,
+     height and tilt, in one `lax.scan`);
+  4. the env step: `QuadNavEnv.step` (3, then once per control step battery eq. 3, reward eq. 4,
+     terminations, observation and metrics), no reset;
+  5. reset alone: `QuadNavEnv.reset` of every env (the fresh episode auto-reset draws each step);
+  6. the training env: `AutoResetWrapper(QuadNavEnv).step` (4 + 5 + selecting where done).
 Each row's increment over the one before is what that layer costs.
 
     python benchmarks/env_step_breakdown.py --backend rigid --batch-sizes 1000,10000
@@ -49,6 +51,21 @@ def controller_physics_loop(env: QuadNavEnv, batch: int):
             (state, jnp.zeros((batch, 3))))
 
 
+def substep_loop(env: QuadNavEnv, batch: int):
+    """(loop, state): n vmapped `_fly` calls (one control step of substeps each), hover command."""
+    quad = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), batch)).pipeline_state
+    command = jnp.zeros((batch, 3))
+    fly = jax.vmap(env._fly)  # noqa: SLF001 - the env's own substep loop, timed on its own
+
+    def loop(quad, n):
+        def body(i, quad):
+            physics, integral, *_ = fly(quad, command)
+            return quad.replace(physics=physics, controller_integral=integral)
+        return jax.lax.fori_loop(0, n, body, quad)
+
+    return loop, quad
+
+
 def env_without_reset_loop(env: QuadNavEnv, batch: int):
     """(loop, state): n vmapped `QuadNavEnv.step` calls (no auto-reset) with varying commands."""
     states = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), batch))
@@ -86,9 +103,10 @@ def main(argv: list[str] | None = None) -> list[dict]:
     layers = (  # name, builder, loop iterations per control step
         ("1. bare physics", bare_physics_loop, substeps),
         ("2. + controller", controller_physics_loop, substeps),
-        ("3. env step (no reset)", env_without_reset_loop, 1),
-        ("4. reset alone", reset_loop, 1),
-        ("5. auto-reset env step", full_env_loop, 1),
+        ("3. env substep loop", substep_loop, 1),
+        ("4. env step (no reset)", env_without_reset_loop, 1),
+        ("5. reset alone", reset_loop, 1),
+        ("6. auto-reset env step", full_env_loop, 1),
     )
     rows, table = [], []
     for batch in parse_ints(args.batch_sizes):
@@ -98,16 +116,16 @@ def main(argv: list[str] | None = None) -> list[dict]:
             timing = time_loop(loop, state, target_seconds=args.target_seconds, repeats=args.repeats,
                                first_steps=per_control_step)
             ms = timing.median / timing.steps * per_control_step * 1e3
-            increment = "" if previous is None or name.startswith("4") else f"{ms - previous:+.2f}"
+            increment = "" if previous is None or name.startswith("5") else f"{ms - previous:+.2f}"
             rows.append(dict(batch=batch, layer=name, ms_per_control_step=ms,
                              cpu_over_wall=timing.cpu_median / timing.median))
             table.append([batch, name, f"{ms:.3f}", increment, f"{timing.cpu_median / timing.median:.2f}"])
-            if not name.startswith("4"):
+            if not name.startswith("5"):
                 previous = ms
-        bare, full = rows[-5]["ms_per_control_step"], rows[-1]["ms_per_control_step"]
+        bare, full = rows[-len(layers)]["ms_per_control_step"], rows[-1]["ms_per_control_step"]
         table.append([batch, "env / bare (rate)", f"{bare / full:.2f}", "", ""])
     print_table(["batch", "layer", "ms per control step", "over the layer above", "cpu/wall"], table)
-    print("(the increment of 5 is over 3: the reset and the select where done)")
+    print("(the increment of 6 is over 4: the reset and the select where done)")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
     return rows
