@@ -19,6 +19,7 @@ Each row's increment over the one before is what that layer costs.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 from pathlib import Path
@@ -28,27 +29,10 @@ import jax.numpy as jnp
 
 sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parents[1])]
 from benchlib import parse_ints, print_table, system_header, time_loop  # noqa: E402
-from env_throughput import bare_physics_loop, full_env_loop  # noqa: E402
+from env_throughput import bare_physics_loop, controller_physics_loop, full_env_loop  # noqa: E402
 
 from quadnav_jax.config import EnvConfig  # noqa: E402
 from quadnav_jax.envs import QuadNavEnv  # noqa: E402
-from quadnav_jax.physics.base import VehicleParams  # noqa: E402
-
-
-def controller_physics_loop(env: QuadNavEnv, batch: int):
-    """(loop, state): n vmapped substeps of controller + physics, hover command (zero velocity)."""
-    physics, controller = env.physics, env.controller
-    state = bare_physics_loop(env, batch)[1]
-    nominal = VehicleParams(mass_scale=jnp.float32(1.0), thrust_scale=jnp.float32(1.0))
-    command = jnp.zeros(3)
-
-    def substep(physics_state, integral):
-        thrusts, integral = controller(physics.kinematics(physics_state), command, integral)
-        return physics.step(physics_state, thrusts, nominal), integral
-
-    step = jax.vmap(substep)
-    return (lambda carry, n: jax.lax.fori_loop(0, n, lambda i, c: step(*c), carry),
-            (state, jnp.zeros((batch, 3))))
 
 
 def substep_loop(env: QuadNavEnv, batch: int):
@@ -64,21 +48,6 @@ def substep_loop(env: QuadNavEnv, batch: int):
         return jax.lax.fori_loop(0, n, body, quad)
 
     return loop, quad
-
-
-def env_without_reset_loop(env: QuadNavEnv, batch: int):
-    """(loop, state): n vmapped `QuadNavEnv.step` calls (no auto-reset) with varying commands."""
-    states = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), batch))
-    phases = jax.random.uniform(jax.random.PRNGKey(1), (batch, 3), maxval=2 * jnp.pi)
-    step = jax.vmap(env.step)
-
-    def loop(carry, n):
-        def body(i, carry):
-            states, phases = carry
-            return step(states, jnp.sin(0.3 * i + phases)), phases
-        return jax.lax.fori_loop(0, n, body, carry)
-
-    return loop, (states, phases)
 
 
 def reset_loop(env: QuadNavEnv, batch: int):
@@ -100,27 +69,29 @@ def main(argv: list[str] | None = None) -> list[dict]:
     env = QuadNavEnv(EnvConfig(physics=args.backend))
     substeps = env.substeps
     print(system_header(f"env_step_breakdown: one control step ({substeps} substeps), {args.backend}"))
-    layers = (  # name, builder, loop iterations per control step
-        ("1. bare physics", bare_physics_loop, substeps),
-        ("2. + controller", controller_physics_loop, substeps),
-        ("3. env substep loop", substep_loop, 1),
-        ("4. env step (no reset)", env_without_reset_loop, 1),
-        ("5. reset alone", reset_loop, 1),
-        ("6. auto-reset env step", full_env_loop, 1),
+    # name, builder, loop iterations per control step, whether it adds to the last stacked layer
+    # (the reset alone is timed beside the stack: 6's increment is over 4).
+    layers = (
+        ("1. bare physics", bare_physics_loop, substeps, True),
+        ("2. + controller", controller_physics_loop, substeps, True),
+        ("3. env substep loop", substep_loop, 1, True),
+        ("4. env step (no reset)", functools.partial(full_env_loop, auto_reset=False), 1, True),
+        ("5. reset alone", reset_loop, 1, False),
+        ("6. auto-reset env step", full_env_loop, 1, True),
     )
     rows, table = [], []
     for batch in parse_ints(args.batch_sizes):
         previous = None
-        for name, build, per_control_step in layers:
+        for name, build, per_control_step, stacked in layers:
             loop, state = build(env, batch)
             timing = time_loop(loop, state, target_seconds=args.target_seconds, repeats=args.repeats,
                                first_steps=per_control_step)
             ms = timing.median / timing.steps * per_control_step * 1e3
-            increment = "" if previous is None or name.startswith("5") else f"{ms - previous:+.2f}"
+            increment = f"{ms - previous:+.2f}" if stacked and previous is not None else ""
             rows.append(dict(batch=batch, layer=name, ms_per_control_step=ms,
                              cpu_over_wall=timing.cpu_median / timing.median))
             table.append([batch, name, f"{ms:.3f}", increment, f"{timing.cpu_median / timing.median:.2f}"])
-            if not name.startswith("5"):
+            if stacked:
                 previous = ms
         bare, full = rows[-len(layers)]["ms_per_control_step"], rows[-1]["ms_per_control_step"]
         table.append([batch, "env / bare (rate)", f"{bare / full:.2f}", "", ""])

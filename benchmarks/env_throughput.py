@@ -62,9 +62,30 @@ def bare_physics_loop(env: QuadNavEnv, batch: int):
     return loop, state
 
 
-def full_env_loop(env: QuadNavEnv, batch: int, seed: int = 0):
-    """(loop, state): n vmapped AutoResetWrapper(QuadNavEnv) steps with varying commands."""
-    wrapped = AutoResetWrapper(env)
+def controller_physics_loop(env: QuadNavEnv, batch: int):
+    """(loop, state): n vmapped substeps of the env's velocity controller + physics step, hover
+    command (zero velocity), from bare_physics_loop's state."""
+    physics, controller = env.physics, env.controller
+    state = bare_physics_loop(env, batch)[1]
+    nominal = VehicleParams(mass_scale=jnp.float32(1.0), thrust_scale=jnp.float32(1.0))
+    command = jnp.zeros(3)
+
+    def substep(physics_state, integral):
+        thrusts, integral = controller(physics.kinematics(physics_state), command, integral)
+        return physics.step(physics_state, thrusts, nominal), integral
+
+    step = jax.vmap(substep)
+
+    def loop(carry, n):
+        return jax.lax.fori_loop(0, n, lambda i, c: step(*c), carry)
+
+    return loop, (state, jnp.zeros((batch, 3)))
+
+
+def full_env_loop(env: QuadNavEnv, batch: int, seed: int = 0, auto_reset: bool = True):
+    """(loop, state): n vmapped AutoResetWrapper(QuadNavEnv) steps with varying commands
+    (`auto_reset=False`: the bare QuadNavEnv step, episodes never restart)."""
+    wrapped = AutoResetWrapper(env) if auto_reset else env
     key_reset, key_phase = jax.random.split(jax.random.PRNGKey(seed))
     states = jax.jit(jax.vmap(wrapped.reset))(jax.random.split(key_reset, batch))
     phases = jax.random.uniform(key_phase, (batch, 3), maxval=2 * jnp.pi)

@@ -20,11 +20,12 @@ step() {  # step NAME SECONDS COMMAND...: run for at most SECONDS, its output in
     timeout "$seconds" "$@" 2>&1 | grep -v 'import warp\|import mujoco_warp' | tee "$OUT/$name.txt"
 }
 # Time to solve goal A, seed 0, cold and warm compilation cache: rigid, then MJX (the default).
+tts_runs=("env.physics=rigid" "total_env_steps=100000")
 step tts_seed0 170 python3 benchmarks/train_time_to_solve.py --warm --out /tmp/tts0 --timeout 120 \
-    --runs "env.physics=rigid" "total_env_steps=100000" --json "$OUT/tts_seed0.json"
+    --runs "${tts_runs[@]}" --json "$OUT/tts_seed0.json"
 # The same runs, cold only (for a short call).
 step tts_cold 110 python3 benchmarks/train_time_to_solve.py --out /tmp/tts0c --timeout 70 \
-    --runs "env.physics=rigid" "total_env_steps=100000" --json "$OUT/tts_cold.json"
+    --runs "${tts_runs[@]}" --json "$OUT/tts_cold.json"
 # The env around the rigid step (component-wise controller) at large batches.
 step env_rigid 40 python3 benchmarks/env_throughput.py --backends rigid --batch-sizes 131072,1M --largest-first \
     --target-seconds 0.3 --repeats 3 --time-budget 25 --json "$OUT/env_rigid.json"

@@ -62,35 +62,14 @@ def import_crazyflow(allow_stub: bool) -> tuple[object | None, str]:
 
 def our_cases(batch: int, envs: dict) -> dict:
     """name -> (builder returning (loop, state), physics steps per loop iteration, first n)."""
-    import jax
-    import jax.numpy as jnp
-
-    from env_throughput import bare_physics_loop, full_env_loop
-    from quadnav_jax.physics.base import VehicleParams
+    from env_throughput import bare_physics_loop, controller_physics_loop, full_env_loop
 
     rigid_env = envs["rigid"]
-
-    def rigid_with_controller():
-        physics, controller = rigid_env.physics, rigid_env.controller
-        loop_state = bare_physics_loop(rigid_env, batch)[1]
-        nominal = VehicleParams(mass_scale=jnp.float32(1.0), thrust_scale=jnp.float32(1.0))
-        command = jnp.zeros(3)
-
-        def substep(state, integral):
-            thrusts, integral = controller(physics.kinematics(state), command, integral)
-            return physics.step(state, thrusts, nominal), integral
-
-        step = jax.vmap(substep)
-
-        def loop(carry, n):
-            return jax.lax.fori_loop(0, n, lambda i, c: step(*c), carry)
-
-        return loop, (loop_state, jnp.zeros((batch, 3)))
 
     return {
         "mjx step": (lambda: bare_physics_loop(envs["mjx"], batch), 1, 4),
         "rigid step": (lambda: bare_physics_loop(rigid_env, batch), 1, 8),
-        "rigid+ctrl": (rigid_with_controller, 1, 8),
+        "rigid+ctrl": (lambda: controller_physics_loop(rigid_env, batch), 1, 8),
         "env (rigid)": (lambda: full_env_loop(rigid_env, batch), rigid_env.substeps, 1),
     }
 

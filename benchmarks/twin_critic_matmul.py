@@ -21,16 +21,17 @@ sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve
 from benchlib import parse_ints, print_table, system_header, time_loop  # noqa: E402
 
 from quadnav_jax.agents.networks import Critic, TwinCritic  # noqa: E402
-from quadnav_jax.config import AgentConfig, RunConfig  # noqa: E402
+from quadnav_jax.config import AgentConfig, EnvConfig, RunConfig  # noqa: E402
+from quadnav_jax.envs import QuadNavEnv  # noqa: E402
 
-OBS_DIM, ACTION_DIM, LEARNING_RATE = 7, 3, 1e-6
+LEARNING_RATE = 1e-6  # plain SGD: the values only need to change from step to step
 
 
-def gradient_loops(batch: int, hidden: tuple[int, ...]):
+def gradient_loops(batch: int, hidden: tuple[int, ...], obs_dim: int, action_dim: int):
     """(two-stack loop, stacked-params loop, their states): each runs n plain SGD steps."""
     keys = jax.random.split(jax.random.PRNGKey(0), 3)
-    obs = jax.random.normal(keys[0], (batch, OBS_DIM))
-    action = jax.random.uniform(keys[1], (batch, ACTION_DIM), minval=-1.0, maxval=1.0)
+    obs = jax.random.normal(keys[0], (batch, obs_dim))
+    action = jax.random.uniform(keys[1], (batch, action_dim), minval=-1.0, maxval=1.0)
     target = jax.random.normal(keys[2], (batch,))
     twin = TwinCritic(hidden)
     params = twin.init(keys[0], obs, action)
@@ -66,10 +67,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     hidden = tuple(AgentConfig().critic_hidden_sizes)
+    env = QuadNavEnv(EnvConfig())  # the default task's observation (eq. 1) and action sizes
     print(system_header(f"twin critic: two stacks vs vmapped stacked params, hidden {hidden}"))
     rows = []
     for batch in parse_ints(args.batch_sizes):
-        (two, p_two), (stacked, p_stacked) = gradient_loops(batch, hidden)
+        (two, p_two), (stacked, p_stacked) = gradient_loops(batch, hidden, env.observation_size, env.action_size)
         t_two = time_loop(two, p_two, target_seconds=args.target_seconds, repeats=args.repeats)
         t_stacked = time_loop(stacked, p_stacked, target_seconds=args.target_seconds, repeats=args.repeats)
         per_two, per_stacked = t_two.median / t_two.steps, t_stacked.median / t_stacked.steps
