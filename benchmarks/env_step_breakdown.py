@@ -3,10 +3,11 @@
 For one backend and each batch size, times one control step (`env.substeps` physics substeps) of
 all envs built up in layers (method: benchmarks/benchlib.py), each layer its own compiled loop:
   1. bare physics: `env.substeps` physics steps at hover thrust (env_throughput's "bare");
-  2. + controller: the cascaded velocity controller before every substep (physics_throughput's
-     "rigid+ctrl" for the rigid backend);
-  3. the env's substep loop (`QuadNavEnv._fly`: 2 plus the per-substep bookkeeping of speed,
-     height and tilt, in one `lax.scan`);
+  2. + controller: the cascaded velocity controller before every substep, zero velocity command
+     (physics_throughput's "rigid+ctrl" for the rigid backend; XLA folds the constant command);
+  3. the env's substep loop (`QuadNavEnv._fly`: 2 with the env loops' command, which changes
+     every control step as a policy's does, plus the per-substep bookkeeping of speed, height
+     and tilt, in one `lax.scan`);
   4. the env step: `QuadNavEnv.step` (3, then once per control step battery eq. 3, reward eq. 4,
      terminations, observation and metrics), no reset;
   5. reset alone: `QuadNavEnv.reset` of every env (the fresh episode auto-reset draws each step);
@@ -25,25 +26,26 @@ import sys
 from pathlib import Path
 
 import jax
-import jax.numpy as jnp
 
 sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parents[1])]
 from benchlib import parse_ints, print_table, system_header, time_loop  # noqa: E402
-from env_throughput import bare_physics_loop, controller_physics_loop, full_env_loop  # noqa: E402
+from env_throughput import (  # noqa: E402
+    bare_physics_loop, command_phases, command_wave, controller_physics_loop, full_env_loop)
 
 from quadnav_jax.config import EnvConfig  # noqa: E402
 from quadnav_jax.envs import QuadNavEnv  # noqa: E402
 
 
 def substep_loop(env: QuadNavEnv, batch: int):
-    """(loop, state): n vmapped `_fly` calls (one control step of substeps each), hover command."""
+    """(loop, state): n vmapped `_fly` calls (one control step of substeps each), the env loops'
+    varying command."""
     quad = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), batch)).pipeline_state
-    command = jnp.zeros((batch, 3))
+    phases = command_phases(jax.random.PRNGKey(1), batch)
     fly = jax.vmap(env._fly)  # noqa: SLF001 - the env's own substep loop, timed on its own
 
     def loop(quad, n):
         def body(i, quad):
-            physics, integral, *_ = fly(quad, command)
+            physics, integral, *_ = fly(quad, command_wave(i, phases) * env.velocity_limit)
             return quad.replace(physics=physics, controller_integral=integral)
         return jax.lax.fori_loop(0, n, body, quad)
 
@@ -51,11 +53,15 @@ def substep_loop(env: QuadNavEnv, batch: int):
 
 
 def reset_loop(env: QuadNavEnv, batch: int):
-    """(loop, keys): n vmapped resets, each from the keys the previous one left (as auto-reset)."""
+    """(loop, quad): n vmapped resets, each from the key the previous one left (as auto-reset).
+
+    The loop carries the whole reset state, not just its key: a loop of keys alone lets XLA drop
+    every draw but the key split (it measured the split, a fifth of the reset, before 2026-12-15).
+    """
     reset = jax.vmap(env.reset)
-    keys = jax.random.split(jax.random.PRNGKey(0), batch)
-    return (lambda keys, n: jax.lax.fori_loop(0, n, lambda i, k: reset(k).pipeline_state.rng, keys),
-            keys)
+    quad = jax.jit(reset)(jax.random.split(jax.random.PRNGKey(0), batch)).pipeline_state
+    return (lambda quad, n: jax.lax.fori_loop(0, n, lambda i, q: reset(q.rng).pipeline_state, quad),
+            quad)
 
 
 def main(argv: list[str] | None = None) -> list[dict]:

@@ -62,9 +62,21 @@ def bare_physics_loop(env: QuadNavEnv, batch: int):
     return loop, state
 
 
+def command_wave(control_step, phases):
+    """The commands of the env loops: in [-1, 1] per axis and env, changing every control step
+    (climbs, turns, crashes, auto-resets)."""
+    return jnp.sin(0.3 * control_step + phases)
+
+
+def command_phases(key: jax.Array, batch: int):
+    """Per-env phases of `command_wave`."""
+    return jax.random.uniform(key, (batch, 3), maxval=2 * jnp.pi)
+
+
 def controller_physics_loop(env: QuadNavEnv, batch: int):
     """(loop, state): n vmapped substeps of the env's velocity controller + physics step, hover
-    command (zero velocity), from bare_physics_loop's state."""
+    command (zero velocity, a constant XLA folds into the controller), from bare_physics_loop's
+    state."""
     physics, controller = env.physics, env.controller
     state = bare_physics_loop(env, batch)[1]
     nominal = VehicleParams(mass_scale=jnp.float32(1.0), thrust_scale=jnp.float32(1.0))
@@ -88,14 +100,13 @@ def full_env_loop(env: QuadNavEnv, batch: int, seed: int = 0, auto_reset: bool =
     wrapped = AutoResetWrapper(env) if auto_reset else env
     key_reset, key_phase = jax.random.split(jax.random.PRNGKey(seed))
     states = jax.jit(jax.vmap(wrapped.reset))(jax.random.split(key_reset, batch))
-    phases = jax.random.uniform(key_phase, (batch, 3), maxval=2 * jnp.pi)
+    phases = command_phases(key_phase, batch)
     step = jax.vmap(wrapped.step)
 
     def loop(carry, n):
         def body(i, carry):
             states, phases = carry
-            # Commands in [-1, 1] that change every step: climbs, turns, crashes, auto-resets.
-            return step(states, jnp.sin(0.3 * i + phases)), phases
+            return step(states, command_wave(i, phases)), phases
         return jax.lax.fori_loop(0, n, body, carry)
 
     return loop, (states, phases)
