@@ -117,20 +117,22 @@ def _trajectories_file(run_dir: Path, final_eval: Mapping[str, Any]) -> Path | N
     return None
 
 
-def find_files(root: Path, name: str) -> list[Path]:
-    """Every file called `name` under `root`, sorted, following symbolic links to folders (a
-    runs/ folder often links runs kept elsewhere; Path.rglob skips those before Python 3.13);
-    each real folder is visited once, so a link back up the tree cannot loop."""
-    found, seen = [], set()
+def find_files(root: Path, *names: str) -> dict[str, list[Path]]:
+    """{name: every file called `name` under `root`, sorted}, in one walk that follows symbolic
+    links to folders (a runs/ folder often links runs kept elsewhere; Path.rglob skips those
+    before Python 3.13); each real folder is visited once, so a link back up the tree cannot loop."""
+    found: dict[str, list[Path]] = {name: [] for name in names}
+    seen: set[str] = set()
     for folder, subfolders, files in os.walk(root, followlinks=True):
         real = os.path.realpath(folder)
         if real in seen:
             subfolders[:] = []
             continue
         seen.add(real)
-        if name in files:
-            found.append(Path(folder) / name)
-    return sorted(found)
+        for name in names:
+            if name in files:
+                found[name].append(Path(folder) / name)
+    return {name: sorted(paths) for name, paths in found.items()}
 
 
 def discover_runs(root: str | Path) -> tuple[dict[str, list[SeedRun]], list[str]]:
@@ -139,7 +141,8 @@ def discover_runs(root: str | Path) -> tuple[dict[str, list[SeedRun]], list[str]
     root = Path(root)
     warnings: list[str] = []
     found: dict[tuple[str, int | None], SeedRun] = {}
-    for final_path in find_files(root, FINAL_EVAL):
+    files = find_files(root, FINAL_EVAL, CONFIG)
+    for final_path in files[FINAL_EVAL]:
         run_dir = final_path.parent
         final_eval = _read_json(final_path)
         if final_eval is None:
@@ -163,7 +166,7 @@ def discover_runs(root: str | Path) -> tuple[dict[str, list[SeedRun]], list[str]
         found[key] = run
     # Folders with a config but no final evaluation: unfinished or interrupted (multi-seed parents,
     # whose seeds live in seed<N>/, are not runs themselves).
-    for config_path in find_files(root, CONFIG):
+    for config_path in files[CONFIG]:
         run_dir = config_path.parent
         if (run_dir / FINAL_EVAL).exists() or any(run_dir.glob(f"seed*/{FINAL_EVAL}")):
             continue

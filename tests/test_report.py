@@ -134,8 +134,9 @@ def test_runs_behind_symbolic_links_are_found_once(runs_root, tmp_path):
     root.mkdir()
     (root / "goalA").symlink_to(kept, target_is_directory=True)
     (kept / "loop").symlink_to(root, target_is_directory=True)  # a link back up: must not loop
-    found = report.find_files(root, report.FINAL_EVAL)
-    assert found == [root / "goalA" / "seed0" / report.FINAL_EVAL]
+    found = report.find_files(root, report.FINAL_EVAL, report.CONFIG)
+    assert found == {report.FINAL_EVAL: [root / "goalA" / "seed0" / report.FINAL_EVAL],
+                     report.CONFIG: [root / "goalA" / "seed0" / report.CONFIG]}
     groups, _ = report.discover_runs(root)
     assert [run.seed for run in groups["goalA"]] == [0]
 
