@@ -41,4 +41,7 @@ step tts_seeds12 160 python3 benchmarks/train_time_to_solve.py --out /tmp/tts12 
 # Compile time without XLA's GEMM autotuning (rigid, cold).
 XLA_FLAGS=--xla_gpu_autotune_level=0 step tts_noautotune 45 python3 benchmarks/train_time_to_solve.py \
     --out /tmp/tts_na --timeout 42 --runs "env.physics=rigid" --json "$OUT/tts_noautotune.json"
+# One rigid control step layer by layer on the card: what holds the env back at 1M envs.
+step breakdown 60 python3 benchmarks/env_step_breakdown.py --batch-sizes 131072,1000000 \
+    --target-seconds 0.2 --repeats 3 --json "$OUT/breakdown.json"
 echo "== done ($(date -u +%H:%M:%S))"
