@@ -52,7 +52,7 @@ def bare_physics_loop(env: QuadNavEnv, batch: int):
         state = _batched(single.replace(ctrl=hover.astype(single.ctrl.dtype)), batch)
         step = jax.vmap(lambda d: mjx.step(model, d))  # literally mjx.step of the MJCF
     else:
-        nominal = VehicleParams(mass_scale=jnp.float32(1.0), thrust_scale=jnp.float32(1.0))
+        nominal = VehicleParams.nominal()
         state = _batched(single, batch)
         step = jax.vmap(lambda s: physics.step(s, hover, nominal))
 
@@ -79,7 +79,7 @@ def controller_physics_loop(env: QuadNavEnv, batch: int):
     state."""
     physics, controller = env.physics, env.controller
     state = bare_physics_loop(env, batch)[1]
-    nominal = VehicleParams(mass_scale=jnp.float32(1.0), thrust_scale=jnp.float32(1.0))
+    nominal = VehicleParams.nominal()
     command = jnp.zeros(3)
 
     def substep(physics_state, integral):

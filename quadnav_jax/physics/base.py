@@ -27,6 +27,11 @@ class VehicleParams:
     mass_scale: jnp.ndarray  # scales mass and inertia together (uniform density)
     thrust_scale: jnp.ndarray  # actual thrust = thrust_scale * commanded thrust
 
+    @classmethod
+    def nominal(cls) -> VehicleParams:
+        """The vehicle of the MJCF itself, without noise."""
+        return cls(mass_scale=jnp.float32(1.0), thrust_scale=jnp.float32(1.0))
+
 
 class PhysicsBackend(Protocol):
     """A rigid quadrotor simulator; nothing else in the env knows which one runs."""

@@ -128,7 +128,7 @@ def test_hover_thrust_gives_zero_acceleration():
 
 
 def _free_fall(rigid: RigidPhysics, z0: float, vz0: float, steps: int) -> RigidState:
-    vehicle = VehicleParams(mass_scale=jnp.float32(1.0), thrust_scale=jnp.float32(1.0))
+    vehicle = VehicleParams.nominal()
     state = rigid.init_state(jnp.array([0.5, 0.5, z0]), jnp.array([1.0, 0, 0, 0]), jnp.zeros(3))
     state = state.replace(velocity=jnp.array([0.0, 0.0, vz0], jnp.float32))
     return jax.lax.fori_loop(0, steps, lambda _, s: rigid.step(s, jnp.zeros(4), vehicle), state)
@@ -164,7 +164,7 @@ def test_gradient_in_the_air_matches_closed_form():
     rigid = RigidPhysics()
     spec = rigid.spec
     n = 30
-    vehicle = VehicleParams(mass_scale=jnp.float32(1.0), thrust_scale=jnp.float32(1.0))
+    vehicle = VehicleParams.nominal()
     start = rigid.init_state(jnp.array([0.0, 0.0, 3.0]), jnp.array([1.0, 0, 0, 0]), jnp.zeros(3))
 
     def final_height(thrusts):
@@ -182,7 +182,7 @@ def test_gradient_in_the_air_matches_closed_form():
 
 def test_init_and_step_states_share_one_jit_signature():
     rigid = RigidPhysics()
-    vehicle = VehicleParams(mass_scale=jnp.float32(1.0), thrust_scale=jnp.float32(1.0))
+    vehicle = VehicleParams.nominal()
     state = rigid.init_state(jnp.array([0.0, 0.0, 0.1]), jnp.array([1.0, 0, 0, 0]), jnp.zeros(3))
     stepped = jax.jit(rigid.step)(state, jnp.zeros(4), vehicle)
     signature = lambda s: [jax.typeof(leaf) for leaf in jax.tree_util.tree_leaves(s)]  # noqa: E731
@@ -203,7 +203,7 @@ def test_every_constant_comes_from_the_mjcf(tmp_path: Path):
     state = _free_fall(rigid, 3.0, 0.0, n)
     np.testing.assert_allclose(state.position[2], _discrete_euler_height(3.0, 0.0, n, 5.0, 0.005),
                                atol=1e-5)
-    vehicle = VehicleParams(mass_scale=jnp.float32(1.0), thrust_scale=jnp.float32(1.0))
+    vehicle = VehicleParams.nominal()
     hover = jnp.full(4, 2.5 * 5.0 / 4, jnp.float32)
     linear, _ = rigid.accelerations(state, hover, vehicle)
     np.testing.assert_allclose(linear, 0.0, atol=1e-5)
