@@ -36,10 +36,15 @@ from quadnav_jax.config import EnvConfig  # noqa: E402
 from quadnav_jax.envs import QuadNavEnv  # noqa: E402
 
 
+def first_states(env: QuadNavEnv, batch: int):
+    """The `QuadState` of `batch` freshly reset episodes (seed 0)."""
+    return jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), batch)).pipeline_state
+
+
 def substep_loop(env: QuadNavEnv, batch: int):
     """(loop, state): n vmapped `_fly` calls (one control step of substeps each), the env loops'
     varying command."""
-    quad = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), batch)).pipeline_state
+    quad = first_states(env, batch)
     phases = command_phases(jax.random.PRNGKey(1), batch)
     fly = jax.vmap(env._fly)  # noqa: SLF001 - the env's own substep loop, timed on its own
 
@@ -59,9 +64,8 @@ def reset_loop(env: QuadNavEnv, batch: int):
     every draw but the key split (it measured the split, a fifth of the reset, before 2026-12-15).
     """
     reset = jax.vmap(env.reset)
-    quad = jax.jit(reset)(jax.random.split(jax.random.PRNGKey(0), batch)).pipeline_state
     return (lambda quad, n: jax.lax.fori_loop(0, n, lambda i, q: reset(q.rng).pipeline_state, quad),
-            quad)
+            first_states(env, batch))
 
 
 def main(argv: list[str] | None = None) -> list[dict]:
