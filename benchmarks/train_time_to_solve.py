@@ -5,7 +5,8 @@ before the first solve (startup = interpreter + imports + config, setup = env/bu
 built, first iteration = its compile + run, evaluations, checkpoints, timed training).
 
 Each configuration runs with an empty persistent compilation cache ("cold": everything compiles)
-and, with `--warm`, once more on the cache the cold run filled ("warm": what a rerun costs).
+and, with `--warm`, once more on the cache the cold run filled ("warm": what a rerun costs);
+`--warm-only` runs only the warm ones, on the caches a cold call with the same --out left.
 
     python benchmarks/train_time_to_solve.py --warm --runs "" "env.physics=rigid"
 """
@@ -65,6 +66,9 @@ def main() -> None:
     parser.add_argument("--json", default="", help="write the rows to this file")
     parser.add_argument("--warm", action="store_true",
                         help="run every configuration again on the compilation cache its cold run filled")
+    parser.add_argument("--warm-only", action="store_true",
+                        help="only the warm runs, on the caches an earlier call with the same --out and "
+                             "--runs filled (a later call on the same machine)")
     args = parser.parse_args()
     import jax
 
@@ -74,7 +78,9 @@ def main() -> None:
     rows = []
     for index, spec in enumerate(args.runs):
         cache_dir = out_root / f"xla_cache{index}"  # empty: the first run compiles everything
-        for cache in ("cold", "warm") if args.warm else ("cold",):
+        if args.warm_only and not cache_dir.is_dir():
+            parser.error(f"--warm-only: {cache_dir} does not exist; run the cold runs with this --out first")
+        for cache in ("warm",) if args.warm_only else ("cold", "warm") if args.warm else ("cold",):
             row = run_one(shlex.split(spec), out_root, args.timeout, cache_dir, cache)
             rows.append(row)
             print(json.dumps(row), flush=True)
