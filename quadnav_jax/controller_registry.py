@@ -2,8 +2,9 @@
 
 `pid1`, `pid2` (section 4.3) and `straight_line` (the battery reference, docs/task.md
 "Baselines") are always available; `pid_tuned` reads gains written by the differentiable tuner;
-`lower_bound` replays the battery lower bound's optimised plan; `agent` and `nobattery` load
-trained policies from run directories (`agent_run=`, `nobattery_run=`).
+`lower_bound` replays the battery lower bound's optimised plan; `agent`, `agent_final` and
+`nobattery` load trained policies from run directories (`agent_run=`, `nobattery_run=`): `agent`
+and `nobattery` a run's best actor, `agent_final` its actor at the end of training.
 
 Why this module sits at the entry-point level, not in `evaluation/`: building `agent` loads a
 checkpoint (`training.checkpoint`) and building `lower_bound` needs the open-loop plan controller
@@ -47,7 +48,9 @@ from quadnav_jax.envs.quadnav_env import QuadNavEnv
 from quadnav_jax.training.checkpoint import load_policy
 
 __all__ = [
+    "AGENT_FINAL",
     "CONTROLLER_NAMES",
+    "LEARNED_CONTROLLERS",
     "build_controller",
     "build_controllers",
     "check_controller_names",
@@ -57,14 +60,24 @@ __all__ = [
     "pid_tuned_path",
 ]
 
+AGENT_FINAL = "agent_final"
+"""The actor of `agent_run` at the end of training (`agent` is its best one)."""
+
+LEARNED_CONTROLLERS = {
+    "agent": ("agent_run", "best"),
+    AGENT_FINAL: ("agent_run", "final"),
+    "nobattery": ("nobattery_run", "best"),
+}
+"""Controllers read from a training run folder: {name: (the RunConfig key naming the folder,
+the saved actor flown: 'best' or 'final', `training.checkpoint.ACTOR_FILES`)}."""
+
 CONTROLLER_NAMES = (
     "pid1",
     "pid2",
     "straight_line",
     "pid_tuned",
     "lower_bound",
-    "agent",
-    "nobattery",
+    *LEARNED_CONTROLLERS,
 )
 """Every name `build_controllers` accepts."""
 
@@ -116,9 +129,9 @@ def load_lower_bound_plan(
     return _reuse_functions(env, ("open_loop", raw.shape), plan)
 
 
-def _load_policy(run_dir: str) -> tuple[Any, RunConfig]:
-    """The trained actor and its RunConfig from `run_dir`."""
-    actor_params, run_config = load_policy(run_dir)
+def _load_policy(run_dir: str, which: str) -> tuple[Any, RunConfig]:
+    """The saved actor `which` ('best' or 'final') and its RunConfig from `run_dir`."""
+    actor_params, run_config = load_policy(run_dir, which)
     if isinstance(run_config, Mapping):
         run_config = run_config_from_dict(dict(run_config))
     return actor_params, run_config
@@ -140,14 +153,15 @@ def _reuse_functions(env: QuadNavEnv, key: Any, controller: Controller) -> Contr
     return cached._replace(params=controller.params)
 
 
-def _learned(kind: str, run_dir: str, env: QuadNavEnv) -> Controller:
+def _learned(name: str, run_config: RunConfig, env: QuadNavEnv) -> Controller:
+    """The learned controller `name` (a key of LEARNED_CONTROLLERS) for flying `env`."""
+    key, which = LEARNED_CONTROLLERS[name]
+    run_dir = getattr(run_config, key)
     if not run_dir:
-        raise ConfigError(
-            f"controller '{kind}' needs {kind}_run=RUN_DIR (a training run directory)"
-        )
+        raise ConfigError(f"controller '{name}' needs {key}=RUN_DIR (a training run directory)")
     if not Path(run_dir).exists():
-        raise FileNotFoundError(f"controller '{kind}': run directory {run_dir} does not exist")
-    actor_params, agent_run_config = _load_policy(run_dir)
+        raise FileNotFoundError(f"controller '{name}': run directory {run_dir} does not exist")
+    actor_params, agent_run_config = _load_policy(run_dir, which)
     controller = make_policy_controller(actor_params, agent_run_config.env, env)
     architecture = (
         jax.tree_util.tree_structure(actor_params),
@@ -186,10 +200,8 @@ def build_controller(
         return load_lower_bound_plan(
             lower_bound.plan_path(replace(run_config, out="")), env, run_config
         )
-    if name == "agent":
-        return _learned("agent", run_config.agent_run, env)
-    if name == "nobattery":
-        return _learned("nobattery", run_config.nobattery_run, env)
+    if name in LEARNED_CONTROLLERS:
+        return _learned(name, run_config, env)
     raise ConfigError(f"unknown controller {name!r}; valid choices: {list(CONTROLLER_NAMES)}")
 
 

@@ -2,11 +2,13 @@
 
     python -m quadnav_jax.evaluate experiment=goalA controllers=[pid1,pid2,straight_line] out=DIR
     python -m quadnav_jax.evaluate experiment=goalA controllers=[agent,pid1] agent_run=RUN_DIR eval_seed=7
+    python -m quadnav_jax.evaluate experiment=goalA controllers=[agent,agent_final] agent_run=RUN_DIR
 
 Runs `final_eval_episodes` episodes of every controller (same reset keys, so same initial states,
 goals and vehicle noise), prints a table and writes DIR/eval.json (summary per controller plus
 metadata), DIR/trajectories.npz (`<controller>/<field>` arrays) and the PNG figures of plots.py.
-An empty `out` means runs/eval-<experiment name>.
+An empty `out` means runs/eval-<experiment name>. `agent` flies the run's best actor (its best
+periodic evaluation), `agent_final` its actor at the end of training.
 """
 
 from __future__ import annotations
@@ -28,7 +30,11 @@ from quadnav_jax.cli import (
 )
 from quadnav_jax.config import EnvConfig, RunConfig, to_dict
 from quadnav_jax.control.base import Controller
-from quadnav_jax.controller_registry import build_controllers, check_controller_names
+from quadnav_jax.controller_registry import (
+    LEARNED_CONTROLLERS,
+    build_controllers,
+    check_controller_names,
+)
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
 from quadnav_jax.evaluation.io import save_json, save_trajectories
 from quadnav_jax.evaluation.metrics import summarize_episodes
@@ -39,10 +45,6 @@ from quadnav_jax.runtime import configure_xla
 REFERENCE_CONTROLLER = "straight_line"
 """Battery reference of the ratio column (docs/task.md "Baselines": the straight line at the
 limit is near-optimal)."""
-
-
-LEARNED_CONTROLLERS = ("agent", "nobattery")
-"""Controllers read from a training run folder (the `<name>_run` key)."""
 
 
 def default_out_dir(run_config: RunConfig) -> Path:
@@ -227,9 +229,10 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     check_output_paths(run_config, folders={"out": out_dir})
     check_env_model(run_config.env)
     for name in check_controller_names(run_config.controllers):
-        if name in LEARNED_CONTROLLERS and getattr(run_config, f"{name}_run"):
+        key = LEARNED_CONTROLLERS[name][0] if name in LEARNED_CONTROLLERS else None
+        if key and getattr(run_config, key):
             # The folder only: its files are the registry's to read (before any compile, too).
-            check_run_folder(f"{name}_run", getattr(run_config, f"{name}_run"), ())
+            check_run_folder(key, getattr(run_config, key), ())
     enable_compilation_cache(run_config)
     report = evaluate_run_config(run_config, out_dir=out_dir)
     print(format_table(report))

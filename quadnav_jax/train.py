@@ -115,34 +115,23 @@ def _device_summary() -> str:
     return f"{jax.device_count()} x {device.platform}: {getattr(device, 'device_kind', device.platform)}"
 
 
-FINAL_POLICY = "agent_final"
-"""The final comparison's name for the actor at the end of training; `agent` is the best one."""
-
-
 def final_comparison(config: RunConfig, run_dir: Path, env=None) -> dict[str, Any]:
     """The best actor (`agent`) and the final one (`agent_final`, where the run saved it) vs
     PID1, PID2, straight line (and the no-battery agent) on identical episodes."""
     # Start-up time: the evaluation entry point loads only for the final comparison.
-    from quadnav_jax.controller_registry import build_controllers
+    from quadnav_jax.controller_registry import AGENT_FINAL
     from quadnav_jax.envs import QuadNavEnv
     from quadnav_jax.evaluate import evaluate_run_config, format_table
     from quadnav_jax.training import checkpoint
 
     names = [c for c in ("pid1", "pid2", "straight_line") if c in config.controllers] + ["agent"]
+    if checkpoint.has_actor(run_dir, "final"):
+        names.append(AGENT_FINAL)  # the registry gives it the best actor's compiled functions
     if config.nobattery_run:
         names.append("nobattery")
     eval_config = replace(config, agent_run=str(run_dir), controllers=tuple(names))
-    env = env or QuadNavEnv(config.env)
-    built = build_controllers(names, eval_config, env)
-    controllers = {}
-    for name, controller in built.items():
-        controllers[name] = controller
-        if name == "agent" and checkpoint.has_actor(run_dir, "final"):
-            final_params, _ = checkpoint.load_policy(run_dir, "final")
-            # The best actor's functions with the final parameters: one compiled rollout.
-            controllers[FINAL_POLICY] = controller._replace(params=final_params)
     report = evaluate_run_config(
-        eval_config, controllers, out_dir=run_dir, json_name="final_eval.json", env=env
+        eval_config, out_dir=run_dir, json_name="final_eval.json", env=env or QuadNavEnv(config.env)
     )
     print(format_table(report))
     return report
@@ -150,9 +139,12 @@ def final_comparison(config: RunConfig, run_dir: Path, env=None) -> dict[str, An
 
 def held_out_success(report: dict[str, Any]) -> dict[str, float | None]:
     """{'agent': best actor's, 'agent_final': final actor's} success on the final comparison."""
+    # Start-up time: the registry (checkpoints, the differentiable tools) loads only at the end.
+    from quadnav_jax.controller_registry import AGENT_FINAL
+
     return {
         name: (report["controllers"].get(name) or {}).get("success_rate")
-        for name in ("agent", FINAL_POLICY)
+        for name in ("agent", AGENT_FINAL)
     }
 
 

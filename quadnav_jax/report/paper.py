@@ -13,10 +13,9 @@ from typing import Any
 import yaml
 
 from quadnav_jax.config import EnvConfig
-from quadnav_jax.train import FINAL_POLICY
+from quadnav_jax.controller_registry import AGENT_FINAL  # noqa: F401 - the report's name for it
 
-AGENT = "agent"
-AGENT_FINAL = FINAL_POLICY  # the actor at the end of training; AGENT is the best-checkpoint one
+AGENT = "agent"  # the best-checkpoint actor; AGENT_FINAL is the actor at the end of training
 NOBATTERY = "nobattery"
 REFERENCE = "straight_line"
 PIDS = ("pid1", "pid2")

@@ -21,6 +21,7 @@ from quadnav_jax.controller_registry import (
     make_policy_controller,
 )
 from quadnav_jax.envs import QuadNavEnv
+from quadnav_jax.training import checkpoint
 
 # The rigid backend builds in a fraction of a second and none of these tests steps physics.
 EVAL_CONFIG = EnvConfig(physics="rigid")
@@ -142,15 +143,42 @@ def test_learned_controllers_need_a_run_dir(env, tmp_path, monkeypatch):
     actor = tiny_actor(6)
     loaded = []
 
-    def fake_load_policy(run_dir):
-        loaded.append(run_dir)
+    def fake_load_policy(run_dir, which):
+        loaded.append((run_dir, which))
         return actor, RunConfig(env=NOBATTERY_CONFIG)
 
     monkeypatch.setattr(registry, "_load_policy", fake_load_policy)
     controllers = build_controllers(["nobattery"], RunConfig(nobattery_run=str(tmp_path)), env)
-    assert loaded == [str(tmp_path)]
+    assert loaded == [(str(tmp_path), "best")]
     action, _ = controllers["nobattery"].act(actor, OBS7, (), None)
     assert action.shape == (3,) and bool(jnp.all(jnp.abs(action) <= 1.0))
+
+
+def test_agent_final_flies_the_actor_at_the_end_of_training(env, tmp_path):
+    """A run folder written by the training's own checkpoint writers, its best and final actors
+    two different random ones: `agent` flies the best, `agent_final` the final, each checked
+    against the actor applied by hand to the scaled observation."""
+    agent = AgentConfig(actor_hidden_sizes=(8,), critic_hidden_sizes=(8,))
+    run_config = RunConfig(env=EVAL_CONFIG, agent=agent)
+    shape_of = lambda seed: actor_critic.init(jax.random.PRNGKey(seed), 7, 3, agent).actor_params  # noqa: E731
+    best, final = shape_of(1), shape_of(2)
+    checkpoint.save_run_config(tmp_path, run_config)
+    checkpoint.save_best(tmp_path, 3, best, {"eval_return": 1.0})
+    with pytest.raises(checkpoint.CheckpointError, match="no final checkpoint yet"):
+        build_controllers(["agent_final"], RunConfig(agent_run=str(tmp_path)), env)
+    checkpoint.save_final(tmp_path, 5, final, {})
+
+    controllers = build_controllers(
+        ["agent", "agent_final"], RunConfig(agent_run=str(tmp_path)), env
+    )
+    scaled = OBS7 / env.observation_scale()
+    for name, params in (("agent", best), ("agent_final", final)):
+        controller = controllers[name]
+        action, _ = controller.act(controller.params, OBS7, (), jax.random.PRNGKey(0))
+        np.testing.assert_allclose(action, policy_apply(params, scaled), rtol=1e-6)
+    assert not np.allclose(policy_apply(best, scaled), policy_apply(final, scaled))
+    # One set of functions for both: the evaluator compiles one rollout for the two actors.
+    assert controllers["agent"].act is controllers["agent_final"].act
 
 
 def test_lower_bound_plan_replays_its_commands(tmp_path):

@@ -63,7 +63,7 @@ def evaluated(tmp_path_factory):
     actor = Actor(hidden_sizes=(8,), action_dim=3).init(jax.random.PRNGKey(0), jnp.zeros(6))
     printed = io.StringIO()
     with pytest.MonkeyPatch.context() as patch, contextlib.redirect_stdout(printed):
-        patch.setattr(registry, "_load_policy", lambda path: (actor, agent_config))
+        patch.setattr(registry, "_load_policy", lambda path, which: (actor, agent_config))
         report = evaluate.main(
             [
                 "experiment=goalA",
@@ -142,6 +142,20 @@ def test_unknown_controller_fails_before_any_work(tmp_path):
         evaluate.main(["experiment=goalA", "controllers=[pid1,ppo]", f"out={tmp_path}"])
     assert "ppo" in str(err.value) and "straight_line" in str(err.value)
     assert not any(tmp_path.iterdir())
+
+
+def test_agent_final_reads_agent_run_before_any_work(tmp_path):
+    missing = tmp_path / "no_such_run"
+    with pytest.raises(ConfigError, match=f"agent_run='{missing}' does not exist"):
+        evaluate.main(
+            [
+                "experiment=goalA",
+                "controllers=[agent_final]",
+                f"agent_run={missing}",
+                f"out={tmp_path / 'out'}",
+            ]
+        )
+    assert not (tmp_path / "out").exists()
 
 
 def test_default_out_dir():
