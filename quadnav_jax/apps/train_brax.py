@@ -9,8 +9,16 @@ included, as for the project's learner). The run ends with the same final compar
 `quadnav_jax.train`: the final policy (controller 'agent') beside PID1, PID2 and the straight
 line on `final_eval_episodes` identical episodes, into RUN_DIR/final_eval.json.
 
+The one saved policy is the final one: brax's trainers return the parameters at the end of
+training, and this entry point keeps no best beside them (unlike `quadnav_jax.train`'s
+`checkpoints/best` and `checkpoints/final`; the trainers' own per-evaluation checkpoints, PPO's
+`save_checkpoint_path` and SAC's `checkpoint_logdir`, are left off). Its 'agent' is therefore
+the final policy, and curve.csv's last row is that policy's periodic evaluation. brax's network
+is not the project's `Actor`, so `agent_run=` cannot read a brax run.
+
 RUN_DIR (default runs/<experiment>-brax_<algorithm>-s<seed>) holds config.json, params.pkl (brax's
-`brax.io.model` format), curve.csv, final_eval.json (+ trajectories, figures) and summary.json.
+`brax.io.model` format: the final policy), curve.csv, final_eval.json (+ trajectories, figures)
+and summary.json.
 """
 
 from __future__ import annotations

@@ -31,7 +31,8 @@ setting is a key `apg.*` of the run config; `out` (required) is the run director
 
 Prints the time to solve (process start to the first evaluation with at least `solved_success`
 success on `apg.eval_episodes` held-out real-env episodes), success and battery, then compares the
-best actor with pid1, pid2 and straight_line on identical episodes (final_eval.json in the run dir).
+best actor (`agent`) and the actor at the end of training (`agent_final`, the last evaluation's)
+with pid1, pid2 and straight_line on identical episodes (final_eval.json in the run dir).
 """
 
 from __future__ import annotations
@@ -57,6 +58,7 @@ from quadnav_jax.agents.policy import make_policy_controller  # noqa: E402
 from quadnav_jax.cli import check_output_paths, parse_command_line, run_main  # noqa: E402
 from quadnav_jax.config import APGConfig, ConfigError, EnvConfig, RunConfig, replace, to_dict  # noqa: E402
 from quadnav_jax.control.base import Controller  # noqa: E402
+from quadnav_jax.controller_registry import AGENT_FINAL  # noqa: E402
 from quadnav_jax.differentiable.flight import batched_reset, flight_env  # noqa: E402
 from quadnav_jax.differentiable.rollout import RolloutCostConfig, batched_rollout  # noqa: E402
 from quadnav_jax.envs.quadnav_env import QuadNavEnv  # noqa: E402
@@ -64,15 +66,16 @@ from quadnav_jax.evaluation.rollout import evaluate_controllers  # noqa: E402
 from quadnav_jax.physics.model import check_env_model
 from quadnav_jax.runtime import configure_xla  # noqa: E402
 
-# training: the run directory must be the one load_policy reads (config.json, checkpoints/best),
-# and its writer lives in training.checkpoint.
-from quadnav_jax.training.checkpoint import save_best, save_run_config  # noqa: E402
+# training: the run directory must be the one load_policy reads (config.json, checkpoints/best
+# and checkpoints/final), and its writers live in training.checkpoint.
+from quadnav_jax.training.checkpoint import save_best, save_final, save_run_config  # noqa: E402
 
 PROG = "quadnav_jax.differentiable.apg"
 KEYS = ("apg", "out", "seed", "eval_seed", "solved_success")
 """The config keys this tool reads (besides the experiment's env and agent.actor_hidden_sizes)."""
-FINAL_CONTROLLERS = ("pid1", "pid2", "straight_line", "agent")
-"""Controllers of the final evaluation, on identical episodes."""
+FINAL_CONTROLLERS = ("pid1", "pid2", "straight_line", "agent", AGENT_FINAL)
+"""Controllers of the final evaluation, on identical episodes (`agent`: the best actor,
+`agent_final`: the actor at the end of training)."""
 
 
 class APGState(NamedTuple):
@@ -316,7 +319,8 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
 
     if not run_config.out:
         raise ConfigError(
-            f"{PROG} needs out=DIR: the run directory (config.json, checkpoints/best, apg.json)"
+            f"{PROG} needs out=DIR: the run directory (config.json, checkpoints/best and "
+            "checkpoints/final, apg.json)"
         )
     out = Path(run_config.out)
     check_output_paths(run_config, folders={"out": out})
@@ -365,12 +369,16 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         over_time = apg.max_seconds and time.perf_counter() - PROCESS_START > apg.max_seconds
         return bool(over_time)
 
-    _, history = train_apg(
+    final_params, history = train_apg(
         run_config,
         jax.random.PRNGKey(run_config.seed),
         on_evaluation,
         log_every=max(1, apg.eval_every // 5),
     )
+    # Training stops right after an evaluation (the last iteration's, or one that asked to
+    # stop), so the final actor is the one the last evaluation flew: its numbers go beside it.
+    last = evaluations[-1]
+    save_final(out, last["iteration"], final_params, {**last, "learner": "apg"})
     report = evaluate_run_config(
         run_config,
         controllers=list(FINAL_CONTROLLERS),
@@ -386,6 +394,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         "time_to_solve_seconds": solved.get("wall_seconds"),
         "transitions_to_solve": solved.get("transitions"),
         "best": best.get("record"),
+        "final": last,
         "evaluations": evaluations,
         "history": history,
         "total_seconds": time.perf_counter() - PROCESS_START,
@@ -395,7 +404,9 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         print(f"time-to-solve {solved['wall_seconds']:.1f} s, {solved['transitions']} transitions")
     else:
         print("not solved within the budget")
-    print(f"wrote {out}/config.json, checkpoints/best, apg.json, final_eval.json")
+    print(
+        f"wrote {out}/config.json, checkpoints/best, checkpoints/final, apg.json, final_eval.json"
+    )
     return record
 
 
