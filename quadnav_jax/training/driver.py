@@ -159,7 +159,7 @@ def train_single(
         carry = call("init", init, key, hparams)
     checkpoint.save_run_config(run_dir, config)
     carry = place(carry)
-    log = run_log.RunLog(run_dir)
+    log = run_log.RunLog(run_dir, loop.transitions if config.resume else None)
     earlier_active_s = loop.active_s  # the processes before this one
 
     def active_s() -> float:

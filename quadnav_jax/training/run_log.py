@@ -1,5 +1,6 @@
 """The logs of a training run: the rows of metrics.csv and test_curve.csv (TensorBoard scalars
-beside them), cut back to the restored step on resume so that no row appears twice."""
+beside them), cut back to the restored step on resume so that no row appears twice: the CSV rows
+by `truncate_logs`, the TensorBoard events by the resumed writer's purge step."""
 
 from __future__ import annotations
 
@@ -15,13 +16,18 @@ ROLLING_EPISODES = 100
 
 
 class RunLog:
-    """CSV + TensorBoard scalars of a run."""
+    """CSV + TensorBoard scalars of a run; `resumed_at`: the transitions of the checkpoint a
+    resumed run restarts from (None for a new run)."""
 
-    def __init__(self, run_dir: Path):
+    def __init__(self, run_dir: Path, resumed_at: int | None = None):
         from tensorboardX import SummaryWriter  # start-up time: loaded only by a training run
 
         self.run_dir = run_dir
-        self.writer = SummaryWriter(str(run_dir / "tensorboard"))
+        # The events of the earlier processes stay in their files; a purge step makes TensorBoard
+        # hide those logged after the restored checkpoint (steps are transitions), as
+        # truncate_logs drops their CSV rows, so that the curves do not double back.
+        purge_step = None if resumed_at is None else resumed_at + 1
+        self.writer = SummaryWriter(str(run_dir / "tensorboard"), purge_step=purge_step)
 
     def row(self, table: str, values: dict[str, Any]) -> None:
         """Append one row to `table`.csv (its header first) and its scalars to TensorBoard."""

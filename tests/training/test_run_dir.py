@@ -8,6 +8,8 @@ import dataclasses
 import json
 import math
 import os
+import struct
+import time
 
 import numpy as np
 import pytest
@@ -108,6 +110,47 @@ def test_truncate_logs_keeps_rows_up_to_the_restored_step(tmp_path):
         "episodes,transitions",
         "3,48",
     ]
+
+
+def tensorboard_scalars(log_dir) -> dict[str, list[tuple[int, float]]]:
+    """{tag: [(step, value), ...]} as TensorBoard shows the event files of `log_dir`: read in file
+    name order (TFRecord framing: length, its crc, the Event, its crc), where a SessionLog START
+    at step S hides every event read before it at a step >= S (TensorBoard's purge rule)."""
+    from tensorboardX.proto.event_pb2 import Event, SessionLog
+
+    shown: dict[str, list[tuple[int, float]]] = {}
+    for path in sorted(log_dir.iterdir()):
+        data, offset = path.read_bytes(), 0
+        while offset < len(data):
+            (length,) = struct.unpack_from("<Q", data, offset)
+            event = Event.FromString(data[offset + 12 : offset + 12 + length])
+            offset += 12 + length + 4
+            if event.HasField("session_log") and event.session_log.status == SessionLog.START:
+                for tag, points in shown.items():
+                    shown[tag] = [(step, v) for step, v in points if step < event.step]
+            for value in event.summary.value:
+                shown.setdefault(value.tag, []).append((event.step, value.simple_value))
+    return shown
+
+
+def test_resumed_tensorboard_curves_match_the_truncated_csv(tmp_path):
+    """A process logs 10 rows and is killed after its checkpoint at 64 transitions; the resumed
+    process cuts the CSV back and logs on with other values. TensorBoard must show what
+    metrics.csv holds: no curve doubles back over the killed process's last rows."""
+    first = run_log.RunLog(tmp_path)
+    for i in range(1, 11):
+        first.row("metrics", {"transitions": 16 * i, "loss": float(i)})
+    first.close()
+    time.sleep(1.1)  # event files are named by the second they were opened in
+    assert run_log.truncate_logs(tmp_path, 64) == 6
+    resumed = run_log.RunLog(tmp_path, resumed_at=64)
+    for i in range(5, 9):
+        resumed.row("metrics", {"transitions": 16 * i, "loss": -float(i)})
+    resumed.close()
+    with (tmp_path / "metrics.csv").open() as handle:
+        expected = [(int(r["transitions"]), float(r["loss"])) for r in csv.DictReader(handle)]
+    assert [step for step, _ in expected] == [16 * i for i in range(1, 9)]
+    assert tensorboard_scalars(tmp_path / "tensorboard")["metrics/loss"] == expected
 
 
 def test_rolling_success_rate_covers_the_newest_hundred_episodes():
