@@ -10,7 +10,7 @@ from typing import Any
 
 from quadnav_jax.cli import check_output_paths, compose_run_config, run_main
 from quadnav_jax.config import ConfigError
-from quadnav_jax.report.results import build_report
+from quadnav_jax.report.results import TABLE_FILE, build_report
 from quadnav_jax.runtime import configure_xla
 
 
@@ -41,9 +41,11 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     )
     done = [n for n, e in results["experiments"].items() if e.get("status") == "ok"]
     out = Path(options.out)
+    written = [out / name for name in (TABLE_FILE, "results.json") if (out / name).is_file()]
+    written += [Path(options.results_md)] if options.results_md else []
     print(
         f"{len(done)} experiment(s) with runs ({', '.join(done) or 'none'}); "
-        f"wrote {out / 'results_table.md'}, {out / 'results.json'} and {len(results['figures'])} figure(s)"
+        f"wrote {', '.join(map(str, written))} and {len(results['figures'])} figure(s)"
     )
     for warning in results["warnings"]:
         print(f"warning: {warning}")

@@ -115,20 +115,30 @@ def _episode_row(metrics: Mapping[str, Any]) -> dict[str, Any]:
 
 def median_speed_profile(
     episodes: Sequence[Mapping[str, np.ndarray]], control_period: float
-) -> dict[str, list[float]]:
-    """Speed at the end of each control step, the median over the episodes still flying, up to
-    the last step at which at least half of them are (episodes of every seed pooled)."""
+) -> dict[str, Any]:
+    """Speed at the end of each control step over the episodes that reached the goal (of every
+    seed pooled): the median over those still flying, up to the last step at which at least half
+    of them are; with how many episodes that is, of how many. A failed episode is left out: it
+    mostly hovers until the time limit, and pooled with the others it would drag the median of a
+    controller whose seeds partly failed to zero."""
     speeds = np.concatenate(
         [np.linalg.norm(np.asarray(e["end_of_step_velocity"], float), axis=-1) for e in episodes]
     )
     alive = np.concatenate([np.asarray(e["alive"]) > 0 for e in episodes])
+    success = np.concatenate([np.asarray(e["success"], bool) for e in episodes])
+    speeds, flying = speeds[success], alive[success]
     time, median = [], []
-    for t in range(alive.shape[1]):
-        if alive[:, t].sum() * 2 < alive.shape[0]:
+    for t in range(flying.shape[1] if success.any() else 0):
+        if flying[:, t].sum() * 2 < flying.shape[0]:
             break
         time.append((t + 1) * control_period)
-        median.append(float(np.median(speeds[alive[:, t], t])))
-    return {"time_s": time, "speed_mps": median}
+        median.append(float(np.median(speeds[flying[:, t], t])))
+    return {
+        "time_s": time,
+        "speed_mps": median,
+        "episodes": int(success.sum()),
+        "episodes_flown": int(success.size),
+    }
 
 
 def _answer(per_seed: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> dict[str, Any]:

@@ -83,8 +83,9 @@ def plot_speed_profiles(
     least_energy_speed: float | None = None,
 ) -> Path:
     """Speed against time, one line per controller: `profiles[label] = (time_s, speed_mps)`
-    (a median over episodes, or one plan's profile); the least-energy speed as a dotted line."""
-    figure, axes = plt.subplots(figsize=(7, 4))
+    (a median over the episodes that reached the goal, or one plan's profile); the least-energy
+    speed as a dotted line."""
+    figure, axes = plt.subplots(figsize=(10, 4))
     for label, (time, speed) in profiles.items():
         axes.plot(time, speed, label=label)
     if least_energy_speed is not None:
@@ -94,11 +95,22 @@ def plot_speed_profiles(
             linestyle=":",
             label=f"least-energy speed, {least_energy_speed:.1f} m/s",
         )
-    axes.set(xlabel="time (s)", ylabel="speed (m/s)", title="speed profile (median over episodes)")
-    axes.legend(fontsize=8)
+    axes.set(
+        xlabel="time (s)",
+        ylabel="speed (m/s)",
+        title="speed profile (median over the episodes that reached the goal)",
+    )
+    axes.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside, not over
     axes.grid(alpha=0.3)
     figure.tight_layout()
     return save_figure(figure, path)
+
+
+def _profile_label(label: str, profile: Mapping[str, Any]) -> str:
+    """The legend entry: the controller, and how many episodes its median is over."""
+    if "episodes" not in profile:  # one plan, no episodes
+        return label
+    return f"{label} ({profile['episodes']} of {profile['episodes_flown']} episodes)"
 
 
 def make_energy_figures(
@@ -135,7 +147,7 @@ def make_energy_figures(
         results.setdefault("missing_figures", []).append(f"{POWER_FIGURE}: no validation curve")
     bound = study.get("lower_bound") or {}
     profiles = {
-        label: (np.asarray(p["time_s"]), np.asarray(p["speed_mps"]))
+        _profile_label(label, p): (np.asarray(p["time_s"]), np.asarray(p["speed_mps"]))
         for label, p in study["profiles"].items()
     }
     path = plot_speed_profiles(
@@ -144,8 +156,10 @@ def make_energy_figures(
     record(
         path,
         "Energy study: speed profiles",
-        "Speed against time per controller, the median over the episodes still flying (every "
-        "seed pooled), up to the step at which half of them have ended; the lower bound's "
+        "Speed against time per controller over the episodes that reached the goal (every "
+        "seed pooled; the legend says how many of the episodes flown): the median over those "
+        "still flying, up to the step at which half of them have ended. Failed episodes are "
+        "left out (a seed that did not learn hovers until the time limit). The lower bound's "
         "optimised plan as lower_bound.json gives its speeds.",
         [study["folder"]],
     )

@@ -141,7 +141,9 @@ def energy_section(
     lines += _validation_lines(study.get("validation"))
     captions = {
         POWER_FIGURE: "Level-flight electrical power and energy per metre against speed",
-        SPEED_FIGURE: "Speed against time, the median over episodes, per controller",
+        SPEED_FIGURE: (
+            "Speed against time, the median over the episodes that reached the goal, per controller"
+        ),
     }
     for name in figures:
         lines += [f"![{captions.get(name, name)}]({figure_prefix}{name})", ""]

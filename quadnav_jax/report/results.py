@@ -19,7 +19,9 @@ from quadnav_jax.report.figures import make_figures
 from quadnav_jax.report.paper import EXPERIMENTS, PAPER
 from quadnav_jax.report.runs import SeedRun, discover_runs
 from quadnav_jax.report.stats import summarize_experiment
-from quadnav_jax.report.tables import format_markdown
+from quadnav_jax.report.tables import format_markdown, has_runs
+
+TABLE_FILE = "results_table.md"
 
 
 def _git_commit() -> str | None:
@@ -80,7 +82,9 @@ def build_report(
     results_md: str | Path | None = None,
 ) -> dict[str, Any]:
     """Build results.json, results_table.md and the figures of the runs under `runs_dir` (the
-    energy section also into `results_md`'s marked block, where given)."""
+    energy section also into `results_md`'s marked block, where given). Without any training
+    run, results_table.md would hold no row of ours: it is written (saying so, with the energy
+    section) only where `results_md` is not given, and an earlier report's is removed."""
     root, out, extras_dir = Path(runs_dir), Path(out), Path(extras_dir)
     if not root.is_dir():
         raise FileNotFoundError(f"report.runs={root}: no such folder")
@@ -96,9 +100,13 @@ def build_report(
     results["energy"] = summarize_energy_study(extras_dir / ENERGY_FOLDER)
     drawn = make_energy_figures(results["energy"], out, command, results) if figures else []
     save_json(out / "results.json", results)
-    (out / "results_table.md").write_text(
-        format_markdown(results) + "\n" + energy_section(results["energy"], "", drawn)
-    )
+    table = out / TABLE_FILE
+    if has_runs(results) or not results_md:
+        table.write_text(
+            format_markdown(results) + "\n" + energy_section(results["energy"], "", drawn)
+        )
+    else:  # the energy section's home is results_md; an older table would contradict results.json
+        table.unlink(missing_ok=True)
     if results_md:
         prefix = Path(os.path.relpath(out, Path(results_md).resolve().parent)).as_posix() + "/"
         splice_section(results_md, energy_section(results["energy"], prefix, drawn))

@@ -163,14 +163,34 @@ def _markdown_table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> lis
     return lines
 
 
+def has_runs(results: Mapping[str, Any]) -> bool:
+    """Whether any experiment has training runs (else the tables would have no row of ours)."""
+    return any(e.get("status") == "ok" for e in results["experiments"].values())
+
+
 def format_markdown(results: Mapping[str, Any]) -> str:
-    """results_table.md: the side-by-side table, per-experiment tables, figures with captions."""
+    """results_table.md: the side-by-side table, per-experiment tables, figures with captions;
+    without any training run, a line saying so in place of the tables."""
+    made_by = (
+        f"Made by `{results['command']}` on {results['created_utc']}"
+        + (f" at commit {results['git_commit']}" if results.get("git_commit") else "")
+        + f", from the run folders under `{results['runs_dir']}`."
+    )
+    if not has_runs(results):
+        lines = [
+            "# Results: the paper vs quadnav_jax",
+            "",
+            f"{made_by} It holds no training run, so no table sets the paper's results beside "
+            "ours here (results.json has the differentiable tools' numbers, `extras`).",
+            "",
+        ]
+        if results["warnings"]:
+            lines += ["## Warnings", ""] + [f"- {w}" for w in results["warnings"]] + [""]
+        return "\n".join(lines)
     lines = [
         "# Results: the paper vs quadnav_jax",
         "",
-        f"Made by `{results['command']}` on {results['created_utc']}"
-        + (f" at commit {results['git_commit']}" if results.get("git_commit") else "")
-        + f", from the run folders under `{results['runs_dir']}`. Intervals: 95% percentile bootstrap "
+        f"{made_by} Intervals: 95% percentile bootstrap "
         "over training seeds (one seed: Wilson over its test episodes for rates, none for battery). "
         "Battery used averages the episodes that reached the goal; ratios between controllers are "
         f"paired on the episodes both reached. `agent` is each seed's best actor (best periodic "

@@ -15,6 +15,7 @@ from quadnav_jax.report import build_report
 from quadnav_jax.report.energy import (
     STUDY_COMMAND,
     episode_metrics,
+    median_speed_profile,
     middle_half_speed,
     read_validation,
     summarize_energy_study,
@@ -168,6 +169,20 @@ def test_cruise_speed_is_the_middle_half_of_the_path():
     assert np.isnan(middle_half_speed(np.zeros(3), np.zeros(3)))
 
 
+def test_speed_profile_leaves_out_the_episodes_that_failed():
+    """One seed flew 3 successes and 2 failures (1 m/s for all T steps, a seed that hovers),
+    another only failures: the median over the 3 successes is their own profile, step by step,
+    up to its 4 steps; pooled with the failures it would be 1 m/s throughout."""
+    learned = _episodes(PROFILES["agent"], 500.0, 1.5, [True, False, True, False, True])
+    failed = _episodes(PROFILES["agent"], 500.0, 1.5, [False] * 3)
+    profile = median_speed_profile([learned, failed], DT)
+    assert profile["speed_mps"] == PROFILES["agent"]
+    assert profile["time_s"] == [DT * (t + 1) for t in range(4)]
+    assert (profile["episodes"], profile["episodes_flown"]) == (3, 8)
+    none = median_speed_profile([failed], DT)
+    assert none == {"time_s": [], "speed_mps": [], "episodes": 0, "episodes_flown": 3}
+
+
 def test_numbers_of_a_synthetic_study(tmp_path):
     study = summarize_energy_study(write_study(tmp_path))
     assert study["status"] == "ok" and study["seeds"] == [f"seed{s}" for s in SEEDS]
@@ -259,11 +274,19 @@ def test_report_without_the_study_says_how_to_run_it(tmp_path):
     runs.mkdir()
     results_md = tmp_path / "RESULTS.md"
     results_md.write_text("# Results\n\nhand-written text\n")
+    (out / "results_table.md").parent.mkdir(parents=True)
+    (out / "results_table.md").write_text("an earlier report's table")
     results = build_report(runs, out, extras, figures=False, results_md=results_md)
     assert results["energy"]["status"] == "not run"
-    for text in ((out / "results_table.md").read_text(), results_md.read_text()):
-        assert "The energy study has not been run" in text and STUDY_COMMAND in text
-    assert results_md.read_text().startswith("# Results\n\nhand-written text\n")
+    text = results_md.read_text()
+    assert "The energy study has not been run" in text and STUDY_COMMAND in text
+    assert text.startswith("# Results\n\nhand-written text\n")
+    # No training run and the section spliced: no table of nothing, the earlier one removed.
+    assert not (out / "results_table.md").exists()
+    build_report(runs, out, extras, figures=False)  # no results_md: the table says why
+    text = (out / "results_table.md").read_text()
+    assert "It holds no training run, so no table sets the paper's results beside ours" in text
+    assert "The energy study has not been run" in text and "| --- |" not in text
 
 
 def test_report_with_the_study_draws_and_splices(tmp_path):
@@ -281,5 +304,14 @@ def test_report_with_the_study_draws_and_splices(tmp_path):
     assert spliced.count(BEGIN) == 1 and spliced.count(END) == 1 and "old section" not in spliced
     assert "text after the section" in spliced
     assert "(results/energy_power_curve.png)" in spliced  # relative to RESULTS.md's folder
+    assert not (out / "results_table.md").exists()  # no training run: nothing of it to table
+    build_report(runs, out, extras)
     assert "(energy_power_curve.png)" in (out / "results_table.md").read_text()
+    # Seed 0's failed agent episode is left out of the agent's speed profile: 19 of 20.
+    profile = results["energy"]["profiles"]["battery-aware agent"]
+    assert (profile["episodes"], profile["episodes_flown"]) == (19, 20)
+    assert (
+        "episodes that reached the goal"
+        in results["figures"]["energy_speed_profiles.png"]["caption"]
+    )
     assert json.loads((out / "results.json").read_text())["energy"]["answer"]["verdict"] == "less"
