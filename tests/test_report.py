@@ -212,7 +212,7 @@ def test_an_empty_folder_reports_every_experiment_as_not_run(tmp_path):
     assert all(e == {"status": "not run"} for e in results["experiments"].values())
     assert results["figures"] == {}
     table = (tmp_path / "out" / "results_table.md").read_text()
-    assert "It holds no training run" in table and "not run" not in table.split("## Energy")[0]
+    assert "holds no training run" in table and "not run" not in table.split("## Energy")[0]
     with pytest.raises(FileNotFoundError):
         report_main([f"report.runs={tmp_path / 'absent'}", f"report.out={tmp_path / 'out'}"])
     with pytest.raises(ConfigError, match="report.runs=DIR is required"):

@@ -5,7 +5,8 @@ seed: a config.json beside a final_eval.json; `num_seeds > 1` runs hold one seed
 groups them by experiment (`name` in config.json) and seed (`seed`), and writes into `report.out`:
 
   * results_table.md: the paper's results (docs/task.md, "The paper's results") beside ours, then
-    one table per experiment with every controller of its final evaluation;
+    one table per experiment with every controller of its final evaluation (without any run: a
+    line saying so, and no file at all where the energy section goes to `report.results_md`);
   * results.json: the same numbers, per seed and aggregated, with the files they came from;
   * the figures as PNG: test curves (Fig. 2; multi-goal: Fig. 7), trajectories (Figs. 3-4),
     battery with vs without the constraint (Fig. 5), agents vs PID1 and PID2 (Fig. 6).

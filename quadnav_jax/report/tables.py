@@ -180,8 +180,9 @@ def format_markdown(results: Mapping[str, Any]) -> str:
         lines = [
             "# Results: the paper vs quadnav_jax",
             "",
-            f"{made_by} It holds no training run, so no table sets the paper's results beside "
-            "ours here (results.json has the differentiable tools' numbers, `extras`).",
+            f"{made_by} `{results['runs_dir']}` holds no training run, so no table here sets "
+            "the paper's results beside ours (results.json has the differentiable tools' "
+            "numbers, under `extras`).",
             "",
         ]
         if results["warnings"]:

@@ -285,7 +285,7 @@ def test_report_without_the_study_says_how_to_run_it(tmp_path):
     assert not (out / "results_table.md").exists()
     build_report(runs, out, extras, figures=False)  # no results_md: the table says why
     text = (out / "results_table.md").read_text()
-    assert "It holds no training run, so no table sets the paper's results beside ours" in text
+    assert f"`{runs}` holds no training run, so no table here sets the paper's" in text
     assert "The energy study has not been run" in text and "| --- |" not in text
 
 
