@@ -7,4 +7,8 @@ name: anygoal_sparse
 env:
   goal_sampling: uniform
   reward: sparse
+  # Goal - position beside eq. 1, and OU noise that keeps its direction: as in goalA_sparse.yaml.
+  observation: relative
+agent:
+  ou_theta: 0.15
 her_relabel_prob: 0.8

@@ -8,4 +8,12 @@ name: goalA_sparse
 env:
   goals: [[-10.0, 10.0, 3.0]]
   reward: sparse
+  # Goal - position beside eq. 1: a goal relabelled 2 m away teaches the flight to a goal 14 m away
+  # in the same feature (env.observation=eq1 for the paper's; BENCHMARKS.md, "Findings").
+  observation: relative
+agent:
+  # HER can only relabel with positions the exploration reached. Table 1's OU noise (theta 0.6 per
+  # control step) forgets its direction within two steps and wanders ~1.5 m in an episode, so
+  # relabelled goals sit next to the start; theta 0.15 keeps a direction for ~7 steps (~6 m).
+  ou_theta: 0.15
 her_relabel_prob: 0.8

@@ -21,3 +21,4 @@ agent:
   actor_hidden_sizes: [64, 64, 64]
   critic_hidden_sizes: [64, 64, 64]
   exploration: ou
+  ou_theta: 0.6  # the paper's OU decay rate, whatever the experiment sets
