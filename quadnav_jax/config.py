@@ -12,7 +12,7 @@ import math
 import re
 import typing
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 Vec3 = tuple[float, float, float]
 
@@ -21,6 +21,22 @@ GOAL_A: Vec3 = (-10.0, 10.0, 3.0)
 GOAL_B: Vec3 = (5.0, -10.0, 2.0)
 
 PHYSICS_CHOICES = ("mjx", "rigid")
+
+class EvalGrid(NamedTuple):
+    """A run's periodic evaluations (`RunConfig.eval_grid`)."""
+
+    every_episodes: int
+    """Expected training episodes between two evaluations."""
+    episodes: int
+    """Episodes flown by each evaluation."""
+
+
+EVAL_GRID_BY_PHYSICS = {"rigid": (100, 50), "mjx": (400, 20)}
+"""(eval_every_episodes, eval_episodes) of a run that leaves them at 0, by `env.physics`. A solve
+is seen up to one interval after it happened, so a finer grid finds it sooner: on goal A with
+rigid physics 100 and 50 took 20% fewer transitions to solve than 400 and 20 over five seeds
+(2-core CPU, BENCHMARKS.md "Findings"), for ~10 ms per evaluation. An MJX evaluation costs
+seconds on a CPU: four times as many, and longer ones, would cost more than they save."""
 """Physics backends (quadnav_jax.physics.make_physics builds them by these names)."""
 
 # The observation of eq. 1: [x, y, z, goal_x, goal_y, goal_z, battery] (no battery entry when
@@ -716,10 +732,11 @@ class RunConfig:
     """Training budget in transitions (all envs); 0 means use total_episodes."""
     total_episodes: int = 0
     """Alternative budget: stop after this many finished episodes (paper: 2500)."""
-    eval_every_episodes: int = 400
-    """Freeze and evaluate the policy every this many finished training episodes (paper: 50)."""
-    eval_episodes: int = 20
-    """Episodes per periodic evaluation (paper: 10)."""
+    eval_every_episodes: int = 0
+    """Freeze and evaluate the policy every this many finished training episodes (paper: 50);
+    0: by physics (EVAL_GRID_BY_PHYSICS)."""
+    eval_episodes: int = 0
+    """Episodes per periodic evaluation (paper: 10); 0: by physics (EVAL_GRID_BY_PHYSICS)."""
     final_eval_episodes: int = 100
     """Episodes of the final evaluation of the best model (paper: 100)."""
     eval_seed: int = 12345
@@ -784,16 +801,16 @@ class RunConfig:
             "env_steps_per_iteration",
             "batch_size",
             "buffer_size",
-            "eval_episodes",
             "final_eval_episodes",
             "num_seeds",
             "checkpoint_every_iterations",
-            "eval_every_episodes",
         ):
             value = getattr(self, name)
             if not isinstance(value, int) or value <= 0:
                 raise ConfigError(f"{name}={value!r} must be a positive int")
         for name in (
+            "eval_every_episodes",
+            "eval_episodes",
             "updates_per_iteration",
             "learning_starts",
             "total_env_steps",
@@ -808,6 +825,13 @@ class RunConfig:
         for name in ("her_relabel_prob", "solved_success", "target_success"):
             _probability(name, getattr(self, name))
         self._check_replay_sizes()
+
+    @property
+    def eval_grid(self) -> EvalGrid:
+        """The periodic evaluations this run makes: eval_every_episodes and eval_episodes, each
+        0 replaced by its physics' value in EVAL_GRID_BY_PHYSICS."""
+        every, episodes = EVAL_GRID_BY_PHYSICS[self.env.physics]
+        return EvalGrid(self.eval_every_episodes or every, self.eval_episodes or episodes)
 
     def _check_replay_sizes(self) -> None:
         """Buffer, batch and learning-start sizes the replay buffer (training/replay.py) can hold."""
@@ -995,3 +1019,4 @@ def to_dict(config: Any) -> dict[str, Any]:
         return value
 
     return plain(dataclasses.asdict(config))
+

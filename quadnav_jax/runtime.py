@@ -29,10 +29,21 @@ def configure_xla() -> bool:
     return True
 
 
+def skip_mujoco_rendering() -> bool:
+    """For a process that never renders (a training run; call before `import mujoco`): set
+    MUJOCO_GL=disable unless the user set it, so the import skips loading its OpenGL backend
+    (glfw through cffi, ~0.06 s of CPU); returns whether it was set."""
+    if "MUJOCO_GL" in os.environ:
+        return False
+    os.environ["MUJOCO_GL"] = "disable"
+    return True
+
+
 # XLA's CPU compile of a program that runs once (or briefly) can cost more than its run. Without
 # the CPU fusion emitters the rigid goal-A training init compiles in 3.8-4.5 s of CPU instead of
-# 4.4-6.0 s and its evaluation in 2.6-3.1 s instead of 3.5-5.0 s (2-core CPU, 2026-12-16), with
-# bit-identical results (tests/training/test_fast_compile.py). LLVM -O0
+# 4.4-6.0 s, with bit-identical results (tests/training/test_fast_compile.py); its evaluation
+# would compile in 2.6-3.1 s instead of 3.5-5.0 s (2-core CPU, 2026-12-16), but a trained actor's
+# returns then differ in their last bit, so the driver compiles it with the defaults. LLVM -O0
 # (xla_backend_optimization_level=0) would cut both to under 1 s, but it changes the init's
 # floats in their last bit, and with them a seed's whole training run; the training block keeps
 # the emitters: without them it runs ~15% slower.

@@ -43,6 +43,10 @@ def _terminated_before_training(signum: int, frame: Any) -> None:
 
 if __name__ == "__main__":  # before the slow imports below: a SIGTERM during them says so
     signal.signal(signal.SIGTERM, _terminated_before_training)
+    # Before mujoco loads (physics.model below): training renders nothing.
+    from quadnav_jax.runtime import skip_mujoco_rendering
+
+    skip_mujoco_rendering()
 
 
 import jax  # noqa: E402

@@ -53,7 +53,7 @@ def trainer(config: RunConfig) -> tuple[Callable[..., Any], dict[str, Any]]:
     common = dict(
         num_timesteps=brax.num_timesteps,
         num_evals=brax.num_evals,
-        num_eval_envs=config.eval_episodes,
+        num_eval_envs=config.eval_grid.episodes,
         episode_length=brax.episode_length or config.env.max_episode_steps,
         action_repeat=brax.action_repeat,
         num_envs=config.num_envs,

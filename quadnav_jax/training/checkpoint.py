@@ -14,10 +14,10 @@ import math
 import os
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
 
 import jax
-import orbax.checkpoint as ocp
 
 from quadnav_jax.agents import actor_critic
 from quadnav_jax.config import ConfigError, RunConfig, run_config_from_dict, to_dict
@@ -28,6 +28,20 @@ LOOP_STATE_FILE = "loop_state.json"
 BEST_FILE = "best.json"
 FINAL_FILE = "final.json"
 ACTOR_FILES = {"best": BEST_FILE, "final": FINAL_FILE}
+
+if TYPE_CHECKING:
+    import orbax.checkpoint as ocp
+
+
+def orbax_checkpoint() -> ModuleType:
+    """orbax.checkpoint, imported on first use: a training run needs it only at its first save
+    (the driver imports it on its compile thread meanwhile)."""
+    # Start-up time: orbax costs ~0.3 s of CPU to import, before a run has anything to save.
+    import orbax.checkpoint
+
+    return orbax.checkpoint
+
+
 """The saved actors of a run (checkpoints/<which>) and the JSON beside each."""
 
 
@@ -119,8 +133,10 @@ def _manager(directory: Path) -> ocp.CheckpointManager:
     # steps are deleted by `_keep_only` once the JSON naming the new step is written, so a kill
     # at any moment leaves the step that JSON names (orbax's max_to_keep would keep the highest
     # steps, and a resumed run may save below a step its killed process left behind).
-    options = ocp.CheckpointManagerOptions(max_to_keep=None, enable_async_checkpointing=False)
-    return ocp.CheckpointManager(directory.resolve(), options=options)
+    options = orbax_checkpoint().CheckpointManagerOptions(
+        max_to_keep=None, enable_async_checkpointing=False
+    )
+    return orbax_checkpoint().CheckpointManager(directory.resolve(), options=options)
 
 
 def _pack(tree: Any) -> dict:
@@ -179,7 +195,7 @@ def _save(manager: ocp.CheckpointManager, step: int, tree: Any) -> dict[str, str
     """Save `tree` as `step` (kept if that step exists: a step's carry is always the same) and
     return its files' hashes."""
     if step not in manager.all_steps():
-        manager.save(step, args=ocp.args.StandardSave(tree), force=True)
+        manager.save(step, args=orbax_checkpoint().args.StandardSave(tree), force=True)
         manager.wait_until_finished()
     return _hashes(_step_dir(manager, step))
 
@@ -236,7 +252,8 @@ def restore_latest(run_dir: Path, abstract_carry: Any) -> tuple[Any, LoopState]:
     manager = _manager(run_dir / "checkpoints" / "latest")
     with _one_message(_step_dir(manager, loop_state.checkpoint_step)):
         packed = manager.restore(
-            loop_state.checkpoint_step, args=ocp.args.StandardRestore(_pack(abstract_carry))
+            loop_state.checkpoint_step,
+            args=orbax_checkpoint().args.StandardRestore(_pack(abstract_carry)),
         )
         carry = _unpack(abstract_carry, packed)
     _keep_only(manager, loop_state.checkpoint_step)  # steps a killed process saved after it
@@ -299,5 +316,7 @@ def load_policy(run_dir: str | Path, which: str = "best") -> tuple[Any, RunConfi
     if "sha256" in info:  # runs of earlier versions recorded none
         _verify(_step_dir(manager, step), info["sha256"])
     with _one_message(_step_dir(manager, step)):
-        params = manager.restore(step, args=ocp.args.StandardRestore(_abstract_actor(config)))
+        params = manager.restore(
+            step, args=orbax_checkpoint().args.StandardRestore(_abstract_actor(config))
+        )
     return params, config

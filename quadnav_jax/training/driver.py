@@ -12,6 +12,7 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -63,6 +64,18 @@ def count_compile_work() -> None:
         _listening = True
 
 
+def with_finiteness_check(run_iterations: Callable) -> Callable:
+    """`run_iterations(carry, n) -> (carry, totals)` as `checked_block(carry, n) -> (carry,
+    (totals, finite))`, `finite` saying whether the learner's parameters it leaves are finite
+    (guard.finite_parameters): one program, so the NaN guard has no compile of its own."""
+
+    def checked_block(carry: Any, count: Any) -> tuple[Any, tuple[dict, dict]]:
+        carry, totals = run_iterations(carry, count)
+        return carry, (totals, guard.finite_parameters(carry.learner))
+
+    return checked_block
+
+
 class _StopFlag:
     """Set by SIGINT/SIGTERM: the loop checkpoints and stops at the end of the block."""
 
@@ -100,17 +113,22 @@ def train_single(
     )  # arguments, not constants: a new tau reuses the programs
     init = jax.jit(fns.init)
     carry_spec = jax.eval_shape(init, key, hparams)
-    place, run_iterations = shard_for_devices(carry_spec, fns.run_iterations, config.num_envs)
+    place, run_iterations = shard_for_devices(
+        carry_spec, with_finiteness_check(fns.run_iterations), config.num_envs
+    )
     evaluate = jax.jit(fns.evaluate)
     count_spec = jax.ShapeDtypeStruct((), jnp.int32)
     # Compile init, the block and the evaluation on parallel threads (XLA compiles outside the
     # GIL): start-up then costs about the longest compile, not the sum. With few cores the
-    # compiles slow each other down, so at most one thread per two cores. Each call first awaits
-    # its compile. The block's AOT compile fills jit's cache. With rigid physics on one device,
-    # init (run once), the evaluation (milliseconds) and the finiteness check compile for compile
-    # speed (runtime.fast_compile_options; bit-identical results, tested for rigid physics only)
-    # and run through their executables. Elsewhere the AOT compiles fill jit's cache and the
-    # jitted calls reuse them.
+    # compiles slow each other down, so at most one thread per two cores; they are queued in the
+    # order they are needed, so with one thread the evaluation compiles while the first blocks
+    # train (it is needed only at the first evaluation). Each call first awaits its compile. The
+    # block's AOT compile fills jit's cache. With rigid physics on one device, init (run once)
+    # compiles for compile speed (runtime.fast_compile_options; bit-identical results, tested for
+    # rigid physics only), and init and the evaluation run through their executables. The
+    # evaluation keeps XLA's default options: with the fast ones a trained actor's returns
+    # differ in their last bit. Elsewhere the AOT compiles fill jit's cache and the jitted calls
+    # reuse them.
     cores = (
         len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     )
@@ -125,12 +143,9 @@ def train_single(
         lambda: run_iterations.lower(carry_spec, count_spec).compile()
     )
     compiled["evaluate"] = compiling.submit(
-        lambda: evaluate.lower(carry_spec.learner.actor_params, eval_key).compile(quick)
+        lambda: evaluate.lower(carry_spec.learner.actor_params, eval_key).compile()
     )
-    all_finite = jax.jit(guard.finite_parameters)
-    compiled["finite"] = compiling.submit(
-        lambda: all_finite.lower(carry_spec.learner).compile(quick)
-    )
+    compiling.submit(checkpoint.orbax_checkpoint)  # imported before the first save needs it
     compiling.shutdown(wait=False)
 
     def call(name: str, jitted: Any, *args: Any) -> Any:
@@ -173,7 +188,7 @@ def train_single(
     if total_iterations and total_iterations < eval_interval:
         print(
             f"warning: the budget ({total_iterations} iterations) is shorter than the evaluation "
-            f"interval ({eval_interval} iterations, eval_every_episodes={config.eval_every_episodes}): "
+            f"interval ({eval_interval} iterations, eval_every_episodes={config.eval_grid.every_episodes}): "
             "test_curve.csv gets only the end-of-run evaluation"
         )
     bar = tqdm(
@@ -239,14 +254,10 @@ def train_single(
             count = int(stop_at - loop.iteration)
             started = time.time()
             compiled["block"].result()
-            carry, totals = run_iterations(carry, np.int32(count))
-            totals = {k: float(v) for k, v in jax.device_get(totals).items()}
-            guard.raise_if_nonfinite(
-                totals,
-                jax.device_get(call("finite", all_finite, carry.learner)),
-                loop.iteration + 1,
-                loop.iteration + count,
-            )
+            carry, summary = run_iterations(carry, np.int32(count))
+            totals, finite = jax.device_get(summary)
+            totals = {k: float(v) for k, v in totals.items()}
+            guard.raise_if_nonfinite(totals, finite, loop.iteration + 1, loop.iteration + count)
             elapsed = time.time() - started
             if first_block:  # awaited the compile: not a rate
                 loop.first_iteration_s, first_block = elapsed, False

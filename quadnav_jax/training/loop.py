@@ -239,7 +239,7 @@ def make_train_fns(config: RunConfig) -> TrainFns:
         """Frozen policy, no noise, `eval_episodes` fresh episodes (section 3.4): per episode its
         success, return, battery used and goal ([N], [N, 3] for the goal)."""
         reset_key, act_key = jax.random.split(key)
-        states = jax.vmap(env.reset)(jax.random.split(reset_key, config.eval_episodes))
+        states = jax.vmap(env.reset)(jax.random.split(reset_key, config.eval_grid.episodes))
         # The evaluation layer's until-done rollout: the one call of it in training.
         episodes = run_episodes_until_done(
             env, agent_controller, actor_params, states, act_key, config.env.max_episode_steps
@@ -305,7 +305,7 @@ def expected_episode_steps(env: EnvConfig) -> int:
 def eval_interval_iterations(config: RunConfig, transitions_per_iteration: int) -> int:
     """Iterations between periodic evaluations: `eval_every_episodes` episodes of
     `expected_episode_steps` control steps each (one grid for both drivers)."""
-    episode_transitions = config.eval_every_episodes * expected_episode_steps(config.env)
+    episode_transitions = config.eval_grid.every_episodes * expected_episode_steps(config.env)
     return max(1, round(episode_transitions / transitions_per_iteration))
 
 

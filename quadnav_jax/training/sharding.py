@@ -29,8 +29,9 @@ def carry_shardings(carry: Any, num_envs: int, mesh: Mesh) -> Any:
 def shard_for_devices(
     carry_like: Any, block: Callable, num_envs: int
 ) -> tuple[Callable[[Any], Any], Callable]:
-    """(place, jitted): `place(carry)` puts a carry on all devices; `jitted` is `block(carry, n)`
-    (training/loop.py's `run_iterations`) jitted with the carry donated and stable shardings.
+    """(place, jitted): `place(carry)` puts a carry on all devices; `jitted` is
+    `block(carry, n) -> (carry, summary)` (training/loop.py's `run_iterations`, or the driver's
+    block with its finiteness check) jitted with the carry donated and stable shardings.
     `carry_like` may be the carry or its `jax.eval_shape`, so the block can be compiled before the
     carry exists."""
     devices = jax.devices()

@@ -170,5 +170,24 @@ def test_evaluation_grid_follows_the_episode_length():
     assert expected_episode_steps(anygoal.env) == min(anygoal.env.max_episode_steps, 48)
     per_iteration = goal_a.num_envs * goal_a.env_steps_per_iteration
     assert eval_interval_iterations(goal_a, per_iteration) == round(
-        goal_a.eval_every_episodes * 40 / per_iteration
+        goal_a.eval_grid.every_episodes * 40 / per_iteration
     )
+
+
+def test_evaluation_grid_defaults_follow_the_physics():
+    """Left at 0, the grid is the physics' (100 episodes and 50 per evaluation for rigid, 400 and
+    20 for MJX); a value given wins; goal A's rigid interval is 100 x 40 / 256 -> 16 iterations
+    at 64 envs x 4 steps; a negative value is refused."""
+    from quadnav_jax.config import ConfigError
+
+    rigid = compose_run_config(["experiment=goalA", "env.physics=rigid"])
+    mjx = compose_run_config(["experiment=goalA", "env.physics=mjx"])
+    assert (rigid.eval_every_episodes, rigid.eval_episodes) == (0, 0)
+    assert tuple(rigid.eval_grid) == (100, 50) and tuple(mjx.eval_grid) == (400, 20)
+    assert eval_interval_iterations(rigid, 64 * 4) == 16
+    given = compose_run_config(["experiment=goalA", "env.physics=rigid", "eval_episodes=7"])
+    assert tuple(given.eval_grid) == (100, 7)
+    paper = compose_run_config(["experiment=goalA", "env.physics=rigid", "preset=paper"])
+    assert tuple(paper.eval_grid) == (50, 10)
+    with pytest.raises(ConfigError, match="eval_every_episodes"):
+        compose_run_config(["experiment=goalA", "eval_every_episodes=-1"])

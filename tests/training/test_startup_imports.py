@@ -5,8 +5,9 @@ import subprocess
 import sys
 
 # Loaded only where they are used: brax's package (every brax env, and MJX with it) by the brax
-# trainers, MJX by an MJX run, matplotlib by the plots, tensorboardX by the run log's writer.
-NOT_BEFORE_TRAINING = ("brax", "mujoco.mjx", "matplotlib", "tensorboardX")
+# trainers, MJX by an MJX run, matplotlib by the plots, tensorboardX by the run log's writer,
+# orbax by the first checkpoint save (or the driver's compile thread).
+NOT_BEFORE_TRAINING = ("brax", "mujoco.mjx", "matplotlib", "tensorboardX", "orbax")
 
 SCRIPT = """
 import json, sys

@@ -101,10 +101,11 @@ def test_periodic_evaluation_compiles_once(cli_run):
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["evaluations"] >= 2
     assert stderr.count("Compiling jit(evaluate)") == 1, stderr.count("Compiling jit(evaluate)")
-    assert stderr.count("Compiling jit(run_iterations)") == 1
-    # init and the finiteness check run through their own executables: compiled once too.
+    # The block carries the finiteness check: no program of its own.
+    assert stderr.count("Compiling jit(checked_block)") == 1
+    assert stderr.count("Compiling jit(finite_parameters)") == 0
+    # init runs through its own executable: compiled once too.
     assert stderr.count("Compiling jit(init)") == 1
-    assert stderr.count("Compiling jit(finite_parameters)") == 1
 
 
 def test_saved_run_is_an_evaluate_controller(cli_run, tmp_path):
