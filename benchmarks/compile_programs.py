@@ -1,0 +1,183 @@
+"""What each program of a training run costs to compile, and how big it is.
+
+For each configuration (train overrides), builds the programs `training/driver.py` compiles
+before and during its first iterations (init, the block of iterations with its finiteness check,
+the periodic evaluation), each with the options the driver gives it, and prints per program:
+the CPU seconds of its lowering and of XLA's compile (each of `--repeats` compiles after
+`jax.clear_caches()`, with the persistent cache off, so every one is cold; CPU seconds of this
+process, which other processes' load changes less than wall time), its StableHLO size (ops,
+`while` loops, and how many of those are Threefry hashes: JAX lowers each random draw of a new
+shape on the CPU to its own rolled 5-iteration loop), and XLA's optimised module (fusions, loop
+bodies, copies). The sizes are deterministic; the seconds are not.
+
+`--unrolled-threefry` lowers the Threefry-2x32 hash without its loop (the same 20 rounds, the
+same bits) to measure what the loops cost.
+
+    python -m benchmarks.compile_programs --overrides "experiment=goalA env.physics=rigid"
+    python -m benchmarks.compile_programs --repeats 3 --unrolled-threefry
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import resource
+import shlex
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from benchmarks import record
+from benchmarks.benchlib import system_header
+from quadnav_jax.agents import Hyperparams
+from quadnav_jax.cli import compose_run_config
+from quadnav_jax.runtime import configure_xla, fast_compile_options
+from quadnav_jax.training.driver import with_finiteness_check
+from quadnav_jax.training.loop import make_train_fns, split_seed_key
+
+THREEFRY_ROTATIONS = ((13, 15, 26, 6), (17, 29, 16, 24))
+"""Threefry-2x32's rotation constants, alternating per group of four rounds (Salmon et al. 2011)."""
+
+
+def _rotate_left(value: jax.Array, bits: int) -> jax.Array:
+    return (value << np.uint32(bits)) | (value >> np.uint32(32 - bits))
+
+
+def unrolled_threefry(key1, key2, count1, count2):
+    """Threefry-2x32 with 20 rounds as straight-line code: five groups of four rounds, each
+    followed by a key injection (key schedule k0, k1, k0 ^ k1 ^ 0x1BD11BDA)."""
+    schedule = (key1, key2, key1 ^ key2 ^ np.uint32(0x1BD11BDA))
+    x0, x1 = count1 + schedule[0], count2 + schedule[1]
+    for group in range(5):
+        for bits in THREEFRY_ROTATIONS[group % 2]:
+            x0 = x0 + x1
+            x1 = _rotate_left(x1, bits) ^ x0
+        x0 = x0 + schedule[(group + 1) % 3]
+        x1 = x1 + schedule[(group + 2) % 3] + np.uint32(group + 1)
+    return x0, x1
+
+
+def use_unrolled_threefry() -> None:
+    """Lower jax's threefry2x32 primitive on the CPU with `unrolled_threefry` (this process)."""
+    from jax.extend.random import threefry2x32_p
+    from jax.interpreters import mlir
+
+    mlir.register_lowering(
+        threefry2x32_p,
+        mlir.lower_fun(
+            lambda k1, k2, x1, x2: unrolled_threefry(k1, k2, x1, x2), multiple_results=True
+        ),
+        platform="cpu",
+    )
+
+
+def cpu_seconds() -> float:
+    """User + system CPU seconds of this process so far (all its threads)."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def sizes(stablehlo: str, optimised: str) -> dict:
+    """Op counts of a program's StableHLO and of XLA's optimised HLO module."""
+    ops = re.findall(r"= (?:\"?)(stablehlo\.\w+|func\.call)", stablehlo)
+    return dict(
+        stablehlo_ops=len(ops),
+        stablehlo_whiles=stablehlo.count("stablehlo.while"),
+        threefry_loops=len(re.findall(r"func\.func private @threefry2x32", stablehlo)),
+        hlo_fusions=len(re.findall(r"= \S+ fusion\(", optimised)),
+        hlo_whiles=len(re.findall(r"= \S+ while\(", optimised)),
+        hlo_copies=len(re.findall(r"= \S+ copy\(", optimised)),
+        hlo_lines=optimised.count("\n"),
+    )
+
+
+def programs(overrides: list[str]) -> dict:
+    """name -> (function, arguments, compile options) as the driver compiles them."""
+    config = compose_run_config(overrides)
+    fns = make_train_fns(config)
+    key, eval_key = split_seed_key(jax.random.PRNGKey(config.seed))
+    hparams = Hyperparams.from_config(config.agent)
+    carry = jax.eval_shape(fns.init, key, hparams)
+    fast = jax.device_count() == 1 and config.env.physics == "rigid"
+    quick = (fast_compile_options(jax.default_backend()) or None) if fast else None
+    count = jax.ShapeDtypeStruct((), jnp.int32)
+    return {
+        "init": (fns.init, (key, hparams), quick, {}),
+        "block": (with_finiteness_check(fns.run_iterations), (carry, count), None, {"donate": 0}),
+        "evaluate": (fns.evaluate, (carry.learner.actor_params, eval_key), None, {}),
+    }
+
+
+def measure(overrides: list[str], repeats: int) -> list[dict]:
+    """One row per program: compile CPU seconds of every repeat, and its sizes."""
+    rows = []
+    for name, (fn, args, options, how) in programs(overrides).items():
+        lowering, compiling = [], []
+        for _ in range(repeats):
+            jax.clear_caches()
+            jitted = jax.jit(fn, donate_argnums=how.get("donate", ()))
+            started = cpu_seconds()
+            lowered = jitted.lower(*args)
+            lowered_at = cpu_seconds()
+            compiled = lowered.compile(options)
+            lowering.append(lowered_at - started)
+            compiling.append(cpu_seconds() - lowered_at)
+        row = dict(
+            overrides=" ".join(overrides),
+            program=name,
+            options=options or {},
+            lowering_cpu_s=min(lowering),
+            compile_cpu_s=min(compiling),
+            compile_cpu_s_all=compiling,
+            **sizes(lowered.as_text(), compiled.as_text()),
+        )
+        rows.append(row)
+        print(
+            f"{name} | lower {row['lowering_cpu_s']:.2f} | compile {row['compile_cpu_s']:.2f} "
+            f"({' '.join(f'{t:.2f}' for t in compiling)}) | StableHLO ops "
+            f"{row['stablehlo_ops']}, whiles {row['stablehlo_whiles']} "
+            f"(Threefry {row['threefry_loops']}) | HLO fusions {row['hlo_fusions']}, whiles "
+            f"{row['hlo_whiles']}, copies {row['hlo_copies']}",
+            flush=True,
+        )
+    return rows
+
+
+def main(argv: list[str] | None = None) -> list[dict]:
+    """Measure every configuration's programs; print them, write the rows."""
+    configure_xla()
+    argv = sys.argv[1:] if argv is None else argv
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--overrides",
+        nargs="*",
+        default=["experiment=goalA env.physics=rigid"],
+        help="quoted train override strings, one per case",
+    )
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--unrolled-threefry",
+        action="store_true",
+        help="lower the Threefry hash without its loop (same bits) before building the programs",
+    )
+    record.add_results_option(parser)
+    args = parser.parse_args(argv)
+    jax.config.update("jax_enable_compilation_cache", False)  # every compile cold
+    if args.unrolled_threefry:
+        use_unrolled_threefry()
+    print(system_header("compile_programs"), flush=True)
+    rows = []
+    for spec in args.overrides:
+        print(f"\n== {spec or '(defaults)'}: program | CPU seconds (min of {args.repeats}) | sizes")
+        for row in measure(shlex.split(spec), args.repeats):
+            rows.append(dict(row, threefry="unrolled" if args.unrolled_threefry else "rolled"))
+    record.write_rows("compile_programs", rows, argv, root=args.results_dir)
+    return rows
+
+
+if __name__ == "__main__":
+    main()
