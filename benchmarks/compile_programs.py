@@ -86,9 +86,10 @@ def sizes(stablehlo: str, optimised: str) -> dict:
         stablehlo_ops=len(ops),
         stablehlo_whiles=stablehlo.count("stablehlo.while"),
         threefry_loops=len(re.findall(r"func\.func private @threefry2x32", stablehlo)),
-        hlo_fusions=len(re.findall(r"= \S+ fusion\(", optimised)),
-        hlo_whiles=len(re.findall(r"= \S+ while\(", optimised)),
-        hlo_copies=len(re.findall(r"= \S+ copy\(", optimised)),
+        # " op(" is an instruction's opcode (results may be tuples, whose types hold spaces).
+        hlo_fusions=optimised.count(" fusion("),
+        hlo_whiles=optimised.count(" while("),
+        hlo_copies=optimised.count(" copy("),
         hlo_lines=optimised.count("\n"),
     )
 
