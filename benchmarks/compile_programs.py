@@ -6,9 +6,10 @@ the periodic evaluation), each with the options the driver gives it, and prints 
 the CPU seconds of its lowering and of XLA's compile (each of `--repeats` compiles after
 `jax.clear_caches()`, with the persistent cache off, so every one is cold; CPU seconds of this
 process, which other processes' load changes less than wall time), its StableHLO size (ops,
-`while` loops, and how many of those are Threefry hashes: JAX lowers each random draw of a new
-shape on the CPU to its own rolled 5-iteration loop), and XLA's optimised module (fusions, loop
-bodies, copies). The sizes are deterministic; the seconds are not.
+`while` loops, and how many of those are Threefry hash functions: JAX lowers the hash on the CPU
+to a rolled 5-iteration loop, one function per shape of random bits), and XLA's optimised module
+(fusions, `while` loops: every call of a hash function is inlined into a loop of its own, copies).
+The sizes are deterministic; the seconds are not.
 
 `--unrolled-threefry` lowers the Threefry-2x32 hash without its loop (the same 20 rounds, the
 same bits) to measure what the loops cost.
@@ -27,50 +28,14 @@ import sys
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from benchmarks import record
 from benchmarks.benchlib import system_header
 from quadnav_jax.agents import Hyperparams
 from quadnav_jax.cli import compose_run_config
-from quadnav_jax.runtime import configure_xla, fast_compile_options
+from quadnav_jax.runtime import configure_xla, fast_compile_options, unroll_threefry_on_cpu
 from quadnav_jax.training.driver import with_finiteness_check
 from quadnav_jax.training.loop import make_train_fns, split_seed_key
-
-THREEFRY_ROTATIONS = ((13, 15, 26, 6), (17, 29, 16, 24))
-"""Threefry-2x32's rotation constants, alternating per group of four rounds (Salmon et al. 2011)."""
-
-
-def _rotate_left(value: jax.Array, bits: int) -> jax.Array:
-    return (value << np.uint32(bits)) | (value >> np.uint32(32 - bits))
-
-
-def unrolled_threefry(key1, key2, count1, count2):
-    """Threefry-2x32 with 20 rounds as straight-line code: five groups of four rounds, each
-    followed by a key injection (key schedule k0, k1, k0 ^ k1 ^ 0x1BD11BDA)."""
-    schedule = (key1, key2, key1 ^ key2 ^ np.uint32(0x1BD11BDA))
-    x0, x1 = count1 + schedule[0], count2 + schedule[1]
-    for group in range(5):
-        for bits in THREEFRY_ROTATIONS[group % 2]:
-            x0 = x0 + x1
-            x1 = _rotate_left(x1, bits) ^ x0
-        x0 = x0 + schedule[(group + 1) % 3]
-        x1 = x1 + schedule[(group + 2) % 3] + np.uint32(group + 1)
-    return x0, x1
-
-
-def use_unrolled_threefry() -> None:
-    """Lower jax's threefry2x32 primitive on the CPU with `unrolled_threefry` (this process)."""
-    from jax.extend.random import threefry2x32_p
-    from jax.interpreters import mlir
-
-    mlir.register_lowering(
-        threefry2x32_p,
-        mlir.lower_fun(
-            lambda k1, k2, x1, x2: unrolled_threefry(k1, k2, x1, x2), multiple_results=True
-        ),
-        platform="cpu",
-    )
 
 
 def cpu_seconds() -> float:
@@ -169,7 +134,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_compilation_cache", False)  # every compile cold
     if args.unrolled_threefry:
-        use_unrolled_threefry()
+        unroll_threefry_on_cpu()
     print(system_header("compile_programs"), flush=True)
     rows = []
     for spec in args.overrides:

@@ -22,6 +22,7 @@ GOAL_B: Vec3 = (5.0, -10.0, 2.0)
 
 PHYSICS_CHOICES = ("mjx", "rigid")
 
+
 class EvalGrid(NamedTuple):
     """A run's periodic evaluations (`RunConfig.eval_grid`)."""
 
@@ -1019,4 +1020,3 @@ def to_dict(config: Any) -> dict[str, Any]:
         return value
 
     return plain(dataclasses.asdict(config))
-

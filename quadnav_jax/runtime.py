@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
+
 # On jaxlib 0.10's CPU backend, XLA's YNNPACK reduce fusions cost 20-100x more per env above ~2k
 # envs and halve MJX's speed at any batch (BENCHMARKS.md, "CPU flags"); this switches them off.
 CPU_FUSION_FLAG = "--xla_cpu_experimental_ynn_fusion_type="
@@ -52,5 +54,56 @@ FAST_COMPILE_CPU_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
 
 def fast_compile_options(platform: str) -> dict[str, object]:
     """XLA compile options for programs whose compile outlasts their run on `platform` (pass to
-    `jax.jit(f).lower(...).compile(...)`): `FAST_COMPILE_CPU_OPTIONS` on a CPU, none elsewhere."""
-    return dict(FAST_COMPILE_CPU_OPTIONS) if platform == "cpu" else {}
+    `jax.jit(f).lower(...).compile(...)`): `FAST_COMPILE_CPU_OPTIONS` on a CPU while the Threefry
+    hash is JAX's rolled loop, none elsewhere. With `unroll_threefry_on_cpu` XLA's defaults
+    compile the init faster still (2.6 s of CPU against 3.9 s with these options and the rolled
+    hash, and 3.9 s with these options and the unrolled one; 2-core CPU, loaded, 2026-12-16)."""
+    return dict(FAST_COMPILE_CPU_OPTIONS) if platform == "cpu" and not _threefry_unrolled else {}
+
+
+THREEFRY_ROTATIONS = ((13, 15, 26, 6), (17, 29, 16, 24))
+"""Threefry-2x32's rotation constants, alternating per group of four rounds (Salmon et al. 2011)."""
+
+
+def _rotate_left(value, bits: int):
+    return (value << np.uint32(bits)) | (value >> np.uint32(32 - bits))
+
+
+def unrolled_threefry(key1, key2, count1, count2):
+    """Threefry-2x32 with 20 rounds as straight-line code (uint32 jax or numpy arrays): five
+    groups of four rounds, each followed by a key injection (schedule k0, k1, k0^k1^0x1BD11BDA)."""
+    schedule = (key1, key2, key1 ^ key2 ^ np.uint32(0x1BD11BDA))
+    x0, x1 = count1 + schedule[0], count2 + schedule[1]
+    for group in range(5):
+        for bits in THREEFRY_ROTATIONS[group % 2]:
+            x0 = x0 + x1
+            x1 = _rotate_left(x1, bits) ^ x0
+        x0 = x0 + schedule[(group + 1) % 3]
+        x1 = x1 + schedule[(group + 2) % 3] + np.uint32(group + 1)
+    return x0, x1
+
+
+def unroll_threefry_on_cpu() -> None:
+    """Lower JAX's Threefry hash (every jax.random draw) on the CPU as `unrolled_threefry`: the
+    same bits, without the rolled 5-iteration loop JAX emits there. Each draw of a new shape is
+    a loop of its own (20 in the training block), each a while with its own kernels and copies;
+    straight-line, XLA fuses the hash with its consumers (BENCHMARKS.md "Findings")."""
+    # Start-up time: jax loads only when an entry point asks for this, not with runtime.
+    from jax.extend.random import threefry2x32_p
+    from jax.interpreters import mlir
+
+    global _threefry_unrolled
+    mlir.register_lowering(
+        threefry2x32_p,
+        mlir.lower_fun(unrolled_threefry, multiple_results=True),
+        platform="cpu",
+    )
+    _threefry_unrolled = True
+
+
+_threefry_unrolled = False
+
+
+def threefry_unrolled() -> bool:
+    """Whether this process lowers the Threefry hash with `unroll_threefry_on_cpu`."""
+    return _threefry_unrolled

@@ -53,7 +53,7 @@ import jax  # noqa: E402
 
 from quadnav_jax.config import ConfigError, RunConfig, replace  # noqa: E402
 from quadnav_jax.physics.model import check_env_model
-from quadnav_jax.runtime import configure_xla  # noqa: E402
+from quadnav_jax.runtime import configure_xla, unroll_threefry_on_cpu  # noqa: E402
 
 
 def resolve_run_dir(config: RunConfig) -> Path:
@@ -169,6 +169,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     # the handler that checkpoints once training starts).
     signal.signal(signal.SIGTERM, _terminated_before_training)
     configure_xla()  # before the backend starts: XLA reads its flags then
+    unroll_threefry_on_cpu()  # the same random bits, smaller programs (runtime.py)
     # Bring up the accelerator (seconds on a GPU) while the config is composed and the rest imported.
     threading.Thread(target=jax.devices, daemon=True).start()
     # Start-up time: hydra, orbax and the training modules load while the accelerator comes up.

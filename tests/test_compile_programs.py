@@ -4,7 +4,8 @@ import jax
 import numpy as np
 from jax.extend.random import threefry2x32_p
 
-from benchmarks.compile_programs import sizes, unrolled_threefry
+from benchmarks.compile_programs import sizes
+from quadnav_jax.runtime import unrolled_threefry
 
 
 def test_unrolled_threefry_matches_the_known_answers_and_jax():

@@ -124,8 +124,9 @@ def train_single(
     # order they are needed, so with one thread the evaluation compiles while the first blocks
     # train (it is needed only at the first evaluation). Each call first awaits its compile. The
     # block's AOT compile fills jit's cache. With rigid physics on one device, init (run once)
-    # compiles for compile speed (runtime.fast_compile_options; bit-identical results, tested for
-    # rigid physics only), and init and the evaluation run through their executables. The
+    # compiles with runtime.fast_compile_options (none once the entry point unrolled the Threefry
+    # hash; bit-identical results, tested for rigid physics only), and init and the evaluation
+    # run through their executables. The
     # evaluation keeps XLA's default options: with the fast ones a trained actor's returns
     # differ in their last bit. Elsewhere the AOT compiles fill jit's cache and the jitted calls
     # reuse them.
@@ -136,15 +137,20 @@ def train_single(
     single_device = jax.device_count() == 1
     fast = single_device and config.env.physics == "rigid"
     quick = (fast_compile_options(jax.default_backend()) or None) if fast else None
-    compiled = {}
+    # Tracing and lowering are Python (under the GIL): one thread runs them in order ahead of
+    # the compiles, so the block is traced while XLA compiles init.
+    tracing = concurrent.futures.ThreadPoolExecutor(1)
+    lowered = {}
     if not config.resume:
-        compiled["init"] = compiling.submit(lambda: init.lower(key, hparams).compile(quick))
-    compiled["block"] = compiling.submit(
-        lambda: run_iterations.lower(carry_spec, count_spec).compile()
-    )
-    compiled["evaluate"] = compiling.submit(
-        lambda: evaluate.lower(carry_spec.learner.actor_params, eval_key).compile()
-    )
+        lowered["init"] = tracing.submit(init.lower, key, hparams)
+    lowered["block"] = tracing.submit(run_iterations.lower, carry_spec, count_spec)
+    lowered["evaluate"] = tracing.submit(evaluate.lower, carry_spec.learner.actor_params, eval_key)
+    tracing.shutdown(wait=False)
+    options = {"init": quick}
+    compiled = {
+        name: compiling.submit(lambda name=name: lowered[name].result().compile(options.get(name)))
+        for name in lowered
+    }
     compiling.submit(checkpoint.orbax_checkpoint)  # imported before the first save needs it
     compiling.shutdown(wait=False)
 
@@ -207,8 +213,30 @@ def train_single(
     first_block = True  # of this process (a resumed run compiles again)
     last_save = time.time()
 
+    # The best actor's checkpoint is written on a thread of its own: orbax takes ~0.2 s per
+    # save, mostly waiting (~0.05 s of CPU), and on a fine evaluation grid the best improves
+    # often. Writes keep their order; the latest checkpoint, the end of the run and an error
+    # first wait for them (that wait is counted in checkpoint_seconds).
+    best_writer = concurrent.futures.ThreadPoolExecutor(1)
+    best_writes: list[concurrent.futures.Future] = []
+
+    def save_best_in_background(actor_params: Any, info: dict) -> None:
+        # A host copy of its own: the next block donates the carry's buffers.
+        params = jax.tree_util.tree_map(lambda x: np.array(x, copy=True), actor_params)
+        best_writes.append(
+            best_writer.submit(checkpoint.save_best, run_dir, loop.iteration, params, info)
+        )
+
+    def wait_for_best_writes() -> None:
+        started = time.time()
+        for write in best_writes:
+            write.result()  # a failed write raises here
+        best_writes.clear()
+        loop.checkpoint_seconds += time.time() - started
+
     def save_latest() -> None:
         nonlocal last_save
+        wait_for_best_writes()
         saving_started = time.time()
         loop.active_s = active_s()
         checkpoint.save_latest(run_dir, loop.iteration, carry, loop)
@@ -301,14 +329,10 @@ def train_single(
                         summary["eval_return"],
                         summary["eval_success"],
                     )
-                    saving_started = time.time()
-                    checkpoint.save_best(
-                        run_dir,
-                        loop.iteration,
+                    save_best_in_background(
                         carry.learner.actor_params,
                         dict(summary, episodes=loop.episodes, transitions=loop.transitions),
                     )
-                    loop.checkpoint_seconds += time.time() - saving_started
                 if (
                     loop.time_to_solve_s is None
                     and summary["eval_success"] >= config.solved_success
@@ -335,6 +359,8 @@ def train_single(
         bar.close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+        wait_for_best_writes()
+        best_writer.shutdown()
     save_latest()
     if (
         loop.evaluations == 0

@@ -1,5 +1,9 @@
-"""What the driver does for compile speed (runtime.py's fast-compile options, the finiteness check
-inside the block) changes how XLA compiles, never what a program computes."""
+"""What the driver does for compile speed (runtime.py's fast-compile options and unrolled Threefry
+hash, the finiteness check inside the block) changes how XLA compiles, never what a program
+computes."""
+
+import subprocess
+import sys
 
 import jax
 import jax.numpy as jnp
@@ -68,3 +72,46 @@ def test_the_block_with_its_finiteness_check_trains_bit_identically():
     )
     _, (_, finite) = checked(poisoned, np.int32(0))
     assert not bool(finite["actor parameters"]) and bool(finite["critic parameters"])
+
+
+UNROLLED_THREEFRY_SCRIPT = """
+import jax, numpy as np
+from quadnav_jax.agents import Hyperparams
+from quadnav_jax.cli import compose_run_config
+from quadnav_jax.runtime import unroll_threefry_on_cpu
+from quadnav_jax.training.loop import make_train_fns, split_seed_key
+config = compose_run_config(["experiment=goalA", "preset=tiny", "env.physics=rigid"])
+fns = make_train_fns(config)
+key, eval_key = split_seed_key(jax.random.PRNGKey(2))
+hparams = Hyperparams.from_config(config.agent)
+
+def run():
+    carry = jax.jit(fns.init)(key, hparams)
+    carry, totals = jax.jit(fns.run_iterations)(carry, np.int32(12))
+    evaluation = jax.jit(fns.evaluate_episodes)(carry.learner.actor_params, eval_key)
+    return jax.tree_util.tree_leaves((carry, totals, evaluation)), float(totals["updating"])
+
+rolled, updating = run()
+jax.clear_caches()
+unroll_threefry_on_cpu()
+lowered = jax.jit(fns.init).lower(key, hparams).as_text()
+unrolled, _ = run()
+same = all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in zip(rolled, unrolled, strict=True))
+print(updating, "stablehlo.while" in lowered, same)
+"""
+
+
+def test_unrolled_threefry_trains_bit_identically():
+    """Init, twelve iterations (learning from the third) and an evaluation with JAX's rolled CPU
+    hash, then again with runtime.unroll_threefry_on_cpu (in a process of their own: the lowering
+    is process-wide): every leaf of the carry, the totals and the episodes the same to the bit,
+    and the unrolled init has no loop left."""
+    result = subprocess.run(
+        [sys.executable, "-c", UNROLLED_THREEFRY_SCRIPT],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    updating, init_has_loops, same = result.stdout.split()
+    assert float(updating) > 0 and init_has_loops == "False" and same == "True"
