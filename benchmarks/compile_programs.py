@@ -11,11 +11,12 @@ to a rolled 5-iteration loop, one function per shape of random bits), and XLA's 
 (fusions, `while` loops: every call of a hash function is inlined into a loop of its own, copies).
 The sizes are deterministic; the seconds are not.
 
-`--unrolled-threefry` lowers the Threefry-2x32 hash without its loop (the same 20 rounds, the
-same bits) to measure what the loops cost.
+Each configuration is measured with JAX's rolled Threefry loop, then with the hash unrolled
+(`runtime.unroll_threefry_on_cpu`, as `train` runs it; the same bits), each program compiled with
+the options the driver gives it under that lowering.
 
     python -m benchmarks.compile_programs --overrides "experiment=goalA env.physics=rigid"
-    python -m benchmarks.compile_programs --repeats 3 --unrolled-threefry
+    python -m benchmarks.compile_programs --repeats 3 --threefry rolled
 """
 
 from __future__ import annotations
@@ -126,21 +127,31 @@ def main(argv: list[str] | None = None) -> list[dict]:
     )
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument(
-        "--unrolled-threefry",
-        action="store_true",
-        help="lower the Threefry hash without its loop (same bits) before building the programs",
+        "--threefry",
+        nargs="+",
+        choices=("rolled", "unrolled"),
+        default=["rolled", "unrolled"],
+        help="the Threefry lowerings to measure, in this order (JAX's rolled CPU loop; "
+        "runtime.unroll_threefry_on_cpu, which cannot be undone in the process, so last)",
     )
     record.add_results_option(parser)
     args = parser.parse_args(argv)
+    if args.threefry[-1:] != ["unrolled"] and "unrolled" in args.threefry:
+        parser.error("--threefry: unrolled can only come last (it cannot be undone)")
     jax.config.update("jax_enable_compilation_cache", False)  # every compile cold
-    if args.unrolled_threefry:
-        unroll_threefry_on_cpu()
     print(system_header("compile_programs"), flush=True)
     rows = []
-    for spec in args.overrides:
-        print(f"\n== {spec or '(defaults)'}: program | CPU seconds (min of {args.repeats}) | sizes")
-        for row in measure(shlex.split(spec), args.repeats):
-            rows.append(dict(row, threefry="unrolled" if args.unrolled_threefry else "rolled"))
+    for threefry in args.threefry:
+        if threefry == "unrolled":
+            unroll_threefry_on_cpu()
+        for spec in args.overrides:
+            print(
+                f"\n== {spec or '(defaults)'}, {threefry} Threefry: program | CPU seconds "
+                f"(min of {args.repeats}) | sizes"
+            )
+            rows += [
+                dict(row, threefry=threefry) for row in measure(shlex.split(spec), args.repeats)
+            ]
     record.write_rows("compile_programs", rows, argv, root=args.results_dir)
     return rows
 

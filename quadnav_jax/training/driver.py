@@ -126,10 +126,9 @@ def train_single(
     # block's AOT compile fills jit's cache. With rigid physics on one device, init (run once)
     # compiles with runtime.fast_compile_options (none once the entry point unrolled the Threefry
     # hash; bit-identical results, tested for rigid physics only), and init and the evaluation
-    # run through their executables. The
-    # evaluation keeps XLA's default options: with the fast ones a trained actor's returns
-    # differ in their last bit. Elsewhere the AOT compiles fill jit's cache and the jitted calls
-    # reuse them.
+    # run through their executables. The evaluation keeps XLA's default options: with the fast
+    # ones a trained actor's returns differ in their last bit. Elsewhere the AOT compiles fill
+    # jit's cache and the jitted calls reuse them.
     cores = (
         len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     )
@@ -282,8 +281,8 @@ def train_single(
             count = int(stop_at - loop.iteration)
             started = time.time()
             compiled["block"].result()
-            carry, summary = run_iterations(carry, np.int32(count))
-            totals, finite = jax.device_get(summary)
+            carry, block_out = run_iterations(carry, np.int32(count))
+            totals, finite = jax.device_get(block_out)
             totals = {k: float(v) for k, v in totals.items()}
             guard.raise_if_nonfinite(totals, finite, loop.iteration + 1, loop.iteration + count)
             elapsed = time.time() - started
