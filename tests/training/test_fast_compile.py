@@ -11,7 +11,7 @@ import numpy as np
 
 from quadnav_jax.agents import Hyperparams
 from quadnav_jax.cli import compose_run_config
-from quadnav_jax.runtime import fast_compile_options
+from quadnav_jax.runtime import FAST_COMPILE_CPU_OPTIONS, fast_compile_options, threefry_unrolled
 from quadnav_jax.training.driver import with_finiteness_check
 from quadnav_jax.training.loop import make_train_fns, split_seed_key
 
@@ -30,8 +30,11 @@ def test_init_compiled_fast_is_bit_identical_to_jit():
     config = compose_run_config(["experiment=goalA", "env.physics=rigid"])
     fns = make_train_fns(config)
     hparams = Hyperparams.from_config(config.agent)
-    options = fast_compile_options("cpu")
-    assert options  # on a CPU there is something to switch
+    # `train.main` unrolls the Threefry hash process-wide (runtime.unroll_threefry_on_cpu), and
+    # then fast_compile_options gives none; the options stay bit-identical under either hash.
+    expected = {} if threefry_unrolled() else FAST_COMPILE_CPU_OPTIONS
+    assert fast_compile_options("cpu") == expected
+    options = dict(FAST_COMPILE_CPU_OPTIONS)
     init = jax.jit(fns.init)
     fast = None
     for seed in (0, 3, 7):
