@@ -7,8 +7,9 @@ Each trainer runs in a fresh process on the same env (`experiment=goalA`, its `a
 settings, seed 0, an empty compilation cache): `python -m quadnav_jax.train` for TD3 (stopping at
 the first solve) and `python -m quadnav_jax.apps.train_brax algo=brax_ppo | brax_sac` for brax's
 trainers (running their whole budget). Time to solve is counted from process start, compilation
-included, to the first periodic evaluation (`eval_episodes` = 20 episodes for all three) at or
-above `solved_success` (0.99); transitions are env steps taken by then. Final success and battery
+included, to the first periodic evaluation (`RunConfig.eval_grid`: 50 episodes with rigid
+physics, 20 with MJX, for all three) at or above `solved_success` (0.99); transitions are env
+steps taken by then. Final success and battery
 come from the same final comparison of every run: the policy on 100 identical episodes beside
 the straight line. The rows are printed as a table and written as JSON (machine, jax version,
 date, git commit, command) to results/benchmarks/clients_time_to_solve/<YYYYMMDD>_cpu-<N>core.json.
