@@ -1,7 +1,8 @@
 """Process-wide settings that entry points apply before JAX starts; importing the package sets none.
 
 A library user who wants the same CPU speed calls `configure_xla()` once, before the first JAX
-computation (XLA reads its flags when the backend starts, not when `jax` is imported).
+computation (XLA reads its flags when the backend starts, not when `jax` is imported), and
+`unroll_threefry_on_cpu()` before the first jit (it changes how later programs are lowered).
 """
 
 from __future__ import annotations
