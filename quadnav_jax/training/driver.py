@@ -12,6 +12,7 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -63,6 +64,18 @@ def count_compile_work() -> None:
         _listening = True
 
 
+def with_finiteness_check(run_iterations: Callable) -> Callable:
+    """`run_iterations(carry, n) -> (carry, totals)` as `checked_block(carry, n) -> (carry,
+    (totals, finite))`, `finite` saying whether the learner's parameters it leaves are finite
+    (guard.finite_parameters): one program, so the NaN guard has no compile of its own."""
+
+    def checked_block(carry: Any, count: Any) -> tuple[Any, tuple[dict, dict]]:
+        carry, totals = run_iterations(carry, count)
+        return carry, (totals, guard.finite_parameters(carry.learner))
+
+    return checked_block
+
+
 class _StopFlag:
     """Set by SIGINT/SIGTERM: the loop checkpoints and stops at the end of the block."""
 
@@ -100,17 +113,22 @@ def train_single(
     )  # arguments, not constants: a new tau reuses the programs
     init = jax.jit(fns.init)
     carry_spec = jax.eval_shape(init, key, hparams)
-    place, run_iterations = shard_for_devices(carry_spec, fns.run_iterations, config.num_envs)
+    place, run_iterations = shard_for_devices(
+        carry_spec, with_finiteness_check(fns.run_iterations), config.num_envs
+    )
     evaluate = jax.jit(fns.evaluate)
     count_spec = jax.ShapeDtypeStruct((), jnp.int32)
     # Compile init, the block and the evaluation on parallel threads (XLA compiles outside the
     # GIL): start-up then costs about the longest compile, not the sum. With few cores the
-    # compiles slow each other down, so at most one thread per two cores. Each call first awaits
-    # its compile. The block's AOT compile fills jit's cache. With rigid physics on one device,
-    # init (run once), the evaluation (milliseconds) and the finiteness check compile for compile
-    # speed (runtime.fast_compile_options; bit-identical results, tested for rigid physics only)
-    # and run through their executables. Elsewhere the AOT compiles fill jit's cache and the
-    # jitted calls reuse them.
+    # compiles slow each other down, so at most one thread per two cores; they are queued in the
+    # order they are needed, so with one thread the evaluation compiles while the first blocks
+    # train (it is needed only at the first evaluation). Each call first awaits its compile. The
+    # block's AOT compile fills jit's cache. With rigid physics on one device, init (run once)
+    # compiles with runtime.fast_compile_options (none once the entry point unrolled the Threefry
+    # hash; bit-identical results, tested for rigid physics only), and init and the evaluation
+    # run through their executables. The evaluation keeps XLA's default options: with the fast
+    # ones a trained actor's returns differ in their last bit. Elsewhere the AOT compiles fill
+    # jit's cache and the jitted calls reuse them.
     cores = (
         len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     )
@@ -118,19 +136,21 @@ def train_single(
     single_device = jax.device_count() == 1
     fast = single_device and config.env.physics == "rigid"
     quick = (fast_compile_options(jax.default_backend()) or None) if fast else None
-    compiled = {}
+    # Tracing and lowering are Python (under the GIL): one thread runs them in order ahead of
+    # the compiles, so the block is traced while XLA compiles init.
+    tracing = concurrent.futures.ThreadPoolExecutor(1)
+    lowered = {}
     if not config.resume:
-        compiled["init"] = compiling.submit(lambda: init.lower(key, hparams).compile(quick))
-    compiled["block"] = compiling.submit(
-        lambda: run_iterations.lower(carry_spec, count_spec).compile()
-    )
-    compiled["evaluate"] = compiling.submit(
-        lambda: evaluate.lower(carry_spec.learner.actor_params, eval_key).compile(quick)
-    )
-    all_finite = jax.jit(guard.finite_parameters)
-    compiled["finite"] = compiling.submit(
-        lambda: all_finite.lower(carry_spec.learner).compile(quick)
-    )
+        lowered["init"] = tracing.submit(init.lower, key, hparams)
+    lowered["block"] = tracing.submit(run_iterations.lower, carry_spec, count_spec)
+    lowered["evaluate"] = tracing.submit(evaluate.lower, carry_spec.learner.actor_params, eval_key)
+    tracing.shutdown(wait=False)
+    options = {"init": quick}
+    compiled = {
+        name: compiling.submit(lambda name=name: lowered[name].result().compile(options.get(name)))
+        for name in lowered
+    }
+    compiling.submit(checkpoint.orbax_checkpoint)  # imported before the first save needs it
     compiling.shutdown(wait=False)
 
     def call(name: str, jitted: Any, *args: Any) -> Any:
@@ -173,7 +193,7 @@ def train_single(
     if total_iterations and total_iterations < eval_interval:
         print(
             f"warning: the budget ({total_iterations} iterations) is shorter than the evaluation "
-            f"interval ({eval_interval} iterations, eval_every_episodes={config.eval_every_episodes}): "
+            f"interval ({eval_interval} iterations, eval_every_episodes={config.eval_grid.every_episodes}): "
             "test_curve.csv gets only the end-of-run evaluation"
         )
     bar = tqdm(
@@ -192,8 +212,30 @@ def train_single(
     first_block = True  # of this process (a resumed run compiles again)
     last_save = time.time()
 
+    # The best actor's checkpoint is written on a thread of its own: orbax takes ~0.2 s per
+    # save, mostly waiting (~0.05 s of CPU), and on a fine evaluation grid the best improves
+    # often. Writes keep their order; the latest checkpoint, the end of the run and an error
+    # first wait for them (that wait is counted in checkpoint_seconds).
+    best_writer = concurrent.futures.ThreadPoolExecutor(1)
+    best_writes: list[concurrent.futures.Future] = []
+
+    def save_best_in_background(actor_params: Any, info: dict) -> None:
+        # A host copy of its own: the next block donates the carry's buffers.
+        params = jax.tree_util.tree_map(lambda x: np.array(x, copy=True), actor_params)
+        best_writes.append(
+            best_writer.submit(checkpoint.save_best, run_dir, loop.iteration, params, info)
+        )
+
+    def wait_for_best_writes() -> None:
+        started = time.time()
+        for write in best_writes:
+            write.result()  # a failed write raises here
+        best_writes.clear()
+        loop.checkpoint_seconds += time.time() - started
+
     def save_latest() -> None:
         nonlocal last_save
+        wait_for_best_writes()
         saving_started = time.time()
         loop.active_s = active_s()
         checkpoint.save_latest(run_dir, loop.iteration, carry, loop)
@@ -239,14 +281,10 @@ def train_single(
             count = int(stop_at - loop.iteration)
             started = time.time()
             compiled["block"].result()
-            carry, totals = run_iterations(carry, np.int32(count))
-            totals = {k: float(v) for k, v in jax.device_get(totals).items()}
-            guard.raise_if_nonfinite(
-                totals,
-                jax.device_get(call("finite", all_finite, carry.learner)),
-                loop.iteration + 1,
-                loop.iteration + count,
-            )
+            carry, block_out = run_iterations(carry, np.int32(count))
+            totals, finite = jax.device_get(block_out)
+            totals = {k: float(v) for k, v in totals.items()}
+            guard.raise_if_nonfinite(totals, finite, loop.iteration + 1, loop.iteration + count)
             elapsed = time.time() - started
             if first_block:  # awaited the compile: not a rate
                 loop.first_iteration_s, first_block = elapsed, False
@@ -290,14 +328,10 @@ def train_single(
                         summary["eval_return"],
                         summary["eval_success"],
                     )
-                    saving_started = time.time()
-                    checkpoint.save_best(
-                        run_dir,
-                        loop.iteration,
+                    save_best_in_background(
                         carry.learner.actor_params,
                         dict(summary, episodes=loop.episodes, transitions=loop.transitions),
                     )
-                    loop.checkpoint_seconds += time.time() - saving_started
                 if (
                     loop.time_to_solve_s is None
                     and summary["eval_success"] >= config.solved_success
@@ -324,6 +358,8 @@ def train_single(
         bar.close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+        wait_for_best_writes()
+        best_writer.shutdown()
     save_latest()
     if (
         loop.evaluations == 0
