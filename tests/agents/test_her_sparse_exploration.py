@@ -38,15 +38,15 @@ def simulated_drift(theta: float, sigma: float, steps: int, envs: int = 8192) ->
 @pytest.mark.parametrize("experiment", SPARSE)
 def test_ou_drift_matches_the_closed_form_and_reaches_metres(experiment):
     """Under the experiment's noise the commanded-velocity drift of a 40-step episode has the
-    closed-form std (5%), and at the velocity limit it moves the vehicle over 2 m per axis, where
-    the paper's theta moves it under 1 m: the radius of the goals a relabelled flight reaches."""
+    closed-form std (5%), and at the velocity limit it moves the vehicle over 4 m per axis, where
+    the paper's OU noise moves it under 1 m: the radius of the goals a relabelled flight reaches."""
     config = compose_run_config([f"experiment={experiment}"])
     agent, env = config.agent, config.env
     want = closed_form_drift_std(agent.ou_theta, agent.ou_sigma, STEPS)
     got = simulated_drift(agent.ou_theta, agent.ou_sigma, STEPS).std(axis=0)
     np.testing.assert_allclose(got, want, rtol=0.05)
     metres = np.asarray(env.velocity_limit) * env.control_period * want
-    assert np.all(metres > 2.0)
+    assert np.all(metres > 4.0)
     paper = compose_run_config([f"experiment={experiment}", "preset=paper"]).agent
     paper_metres = env.velocity_limit[0] * env.control_period
     assert paper_metres * closed_form_drift_std(paper.ou_theta, paper.ou_sigma, STEPS) < 1.0
@@ -54,8 +54,8 @@ def test_ou_drift_matches_the_closed_form_and_reaches_metres(experiment):
 
 @pytest.mark.parametrize("experiment", SPARSE)
 def test_sparse_experiments_are_goal_relative_with_her_and_paper_undoes_both(experiment):
-    """HER on, goal - position observed and the longer-lived noise; preset=paper gives eq. 1 and
-    the paper's OU decay back, keeping the sparse reward and HER (what the experiment is)."""
+    """HER on, goal - position observed and the longer-lived, larger noise; preset=paper gives
+    eq. 1 and the paper's OU noise back, keeping the sparse reward and HER (what the experiment is)."""
     mine = compose_run_config([f"experiment={experiment}"])
     paper = compose_run_config([f"experiment={experiment}", "preset=paper"])
     assert mine.env.reward == paper.env.reward == "sparse"
@@ -63,3 +63,4 @@ def test_sparse_experiments_are_goal_relative_with_her_and_paper_undoes_both(exp
     assert mine.env.observation == "relative" and paper.env.observation == "eq1"
     default = compose_run_config([])
     assert mine.agent.ou_theta < default.agent.ou_theta == paper.agent.ou_theta
+    assert mine.agent.ou_sigma > default.agent.ou_sigma == paper.agent.ou_sigma

@@ -11,4 +11,5 @@ env:
   observation: relative
 agent:
   ou_theta: 0.15
+  ou_sigma: 0.6
 her_relabel_prob: 0.8

@@ -13,7 +13,11 @@ env:
   observation: relative
 agent:
   # HER can only relabel with positions the exploration reached. Table 1's OU noise (theta 0.6 per
-  # control step) forgets its direction within two steps and wanders ~1.5 m in an episode, so
-  # relabelled goals sit next to the start; theta 0.15 keeps a direction for ~7 steps (~6 m).
+  # control step, sigma 0.3) forgets its direction within two steps and drifts ~0.8 m per axis in
+  # a 40-step episode, so the actor's own direction decides where every flight goes: all
+  # relabelled goals lie on it and nothing teaches another. theta 0.15 keeps a direction for ~7
+  # steps and sigma 0.6 outweighs the actor (drift ~5.6 m per axis): relabelled goals all around
+  # (BENCHMARKS.md, "Findings").
   ou_theta: 0.15
+  ou_sigma: 0.6
 her_relabel_prob: 0.8

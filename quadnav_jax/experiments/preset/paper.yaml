@@ -21,4 +21,5 @@ agent:
   actor_hidden_sizes: [64, 64, 64]
   critic_hidden_sizes: [64, 64, 64]
   exploration: ou
-  ou_theta: 0.6  # the paper's OU decay rate, whatever the experiment sets
+  ou_theta: 0.6  # the paper's OU noise, whatever the experiment sets
+  ou_sigma: 0.3
