@@ -444,6 +444,8 @@ def replace(config: Any, **changes: Any) -> Any:
 
 ALGO_CHOICES = ("td3", "ddpg")
 EXPLORATION_CHOICES = ("ou", "gaussian")
+EPSILON_CLOCK_CHOICES = ("transitions", "env_steps")
+"""What epsilon's step counts: transitions of all envs together, or control steps of one env."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -497,7 +499,12 @@ class AgentConfig:
     epsilon_start: float = 1.0
     """Scale of the exploration noise at step 0 (section 3.4)."""
     epsilon_decay: float = 1e-5
-    """Linear fall of the noise scale per vectorised env step (each env sees the paper's schedule)."""
+    """Linear fall of the noise scale per tick of `epsilon_clock` (Table 1's 1e-5 per step)."""
+    epsilon_clock: str = "env_steps"
+    """What one tick of epsilon's clock is: 'transitions' (one transition of any env: epsilon
+    falls with the data collected, as in the paper's one-env run) or 'env_steps' (one control
+    step of every env at once: each env follows the one-env schedule, so with 64 envs epsilon
+    is still 0.97 after 200k transitions). With one env (preset=paper) the two are the same."""
     epsilon_min: float = 0.0
     """Floor of the noise scale."""
 
@@ -505,6 +512,7 @@ class AgentConfig:
         _check_types(self, "agent.")
         _choice("agent.algo", self.algo, ALGO_CHOICES)
         _choice("agent.exploration", self.exploration, EXPLORATION_CHOICES)
+        _choice("agent.epsilon_clock", self.epsilon_clock, EPSILON_CLOCK_CHOICES)
         for name in ("actor_lr", "critic_lr", "tau", "gamma"):
             _positive(f"agent.{name}", getattr(self, name))
         for name in ("actor_lr", "critic_lr"):

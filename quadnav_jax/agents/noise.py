@@ -2,10 +2,12 @@
 
 Paper reading (docs/task.md, "Learning (Algorithm 1 and Table 1)"): OU with mu = 0, sigma = 0.3,
 theta = 0.6, one OU step per control step (dt = 1, as in the Keras DDPG reference), scaled by an
-epsilon that falls linearly from 1 by 1e-5 per step. Intended use in the training loop (per env, noise state in the carry):
+epsilon that falls linearly from 1 by 1e-5 per step (`agent.epsilon_clock`: per transition of
+all envs, or per control step of each env; the same with the paper's one env). Intended use in
+the training loop (per env, noise state in the carry):
 
     noise = ou_step(noise, key, ...)                      # before acting
-    action = clip(mu(s) + linear_epsilon(step) * noise, -1, 1)
+    action = clip(mu(s) + linear_epsilon(epsilon_ticks(step, num_envs, clock)) * noise, -1, 1)
     noise = ou_reset_where(noise, done)                   # after the env step
 """
 
@@ -16,7 +18,7 @@ from collections.abc import Sequence
 import jax
 import jax.numpy as jnp
 
-from quadnav_jax.config import AgentConfig
+from quadnav_jax.config import EPSILON_CLOCK_CHOICES, AgentConfig
 
 ArrayLike = jax.Array | float
 
@@ -106,6 +108,17 @@ def clipped_gaussian_noise(
 ) -> jax.Array:
     """N(0, sigma^2) clipped to [-clip, clip] (TD3 target policy smoothing)."""
     return jnp.clip(gaussian_noise(key, shape, sigma), -clip, clip)
+
+
+def epsilon_ticks(env_steps: ArrayLike, num_envs: int, clock: str) -> jax.Array:
+    """Ticks of epsilon's clock after `env_steps` control steps of `num_envs` envs in lockstep:
+    every transition under clock 'transitions', every lockstep control step under 'env_steps'."""
+    steps = jnp.asarray(env_steps, jnp.float32)  # float: steps * envs may pass int32's range
+    if clock == "transitions":
+        return steps * num_envs
+    if clock == "env_steps":
+        return steps
+    raise ValueError(f"epsilon clock {clock!r} is not one of {EPSILON_CLOCK_CHOICES}")
 
 
 def linear_epsilon(

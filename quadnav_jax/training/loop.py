@@ -50,7 +50,7 @@ class TrainCarry:
     episode_return: jnp.ndarray  # [num_envs] running return of the current episodes
     buffer: Any  # flashbax buffer state
     key: jnp.ndarray
-    vector_steps: jnp.ndarray  # control steps taken by each env so far (epsilon's clock)
+    vector_steps: jnp.ndarray  # control steps taken by each env so far (epsilon's clock reads it)
     episodes: jnp.ndarray  # finished training episodes
     successes: jnp.ndarray  # of which reached the goal
 
@@ -119,9 +119,8 @@ def make_train_fns(config: RunConfig) -> TrainFns:
     def explore(carry: TrainCarry, key: jax.Array):
         """Noisy action a = mu(s) + epsilon * N (Algorithm 1), N from OU or Gaussian noise."""
         hp = carry.learner.hparams
-        epsilon = agents.linear_epsilon(
-            carry.vector_steps, hp.epsilon_start, hp.epsilon_decay, hp.epsilon_min
-        )
+        ticks = agents.epsilon_ticks(carry.vector_steps, num_envs, agent_cfg.epsilon_clock)
+        epsilon = agents.linear_epsilon(ticks, hp.epsilon_start, hp.epsilon_decay, hp.epsilon_min)
         if agent_cfg.exploration == "ou":  # static: the kind of noise is structure
             noise = agents.ou_step(carry.noise, key, hp.ou_theta, hp.ou_sigma, hp.ou_mu)
             perturbation = noise
