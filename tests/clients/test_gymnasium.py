@@ -59,7 +59,8 @@ def test_spaces_come_from_the_velocity_limit_and_the_arena():
     np.testing.assert_array_equal(high[:6], [w + m, w + m, config.arena_z_max + m] * 2)
     assert high[6] == config.battery_capacity
     assert env.action_space.shape == (N, 3) and env.observation_space.shape == (N, 7)
-    assert QuadNavGymEnv(load("goalA_nobattery", physics="rigid")).observation_space.shape == (6,)
+    # eq. 1 without the battery, then goal - position (the experiment's observation=relative)
+    assert QuadNavGymEnv(load("goalA_nobattery", physics="rigid")).observation_space.shape == (9,)
 
 
 @pytest.fixture(scope="module")

@@ -39,5 +39,6 @@ def test_overrides_replace_fields_and_are_validated():
 
 def test_load_builds_the_env_of_that_config():
     env = load("goalA_nobattery", physics="rigid")
-    assert isinstance(env.config, EnvConfig) and env.observation_size == 6
+    # eq. 1 without the battery (6), then goal - position (the experiment sets observation=relative)
+    assert isinstance(env.config, EnvConfig) and env.observation_size == 9
     assert env.config == load_config("goalA_nobattery", physics="rigid")

@@ -1,8 +1,8 @@
 """`python -m quadnav_jax.evaluate` end to end, in-process, on a tiny budget.
 
 One module-scoped run (4 episodes of 20 steps, rigid physics so that the jit compile stays small)
-of pid1, straight_line and a randomly initialised no-battery agent (6 observations in a 7-number
-env) feeds the tests of the files it writes.
+of pid1, straight_line and a randomly initialised no-battery agent (eq. 1 without the battery and
+goal - position: 9 observations built from a 7-number env) feeds the tests of the files it writes.
 """
 
 from __future__ import annotations
@@ -60,7 +60,8 @@ def evaluated(tmp_path_factory):
     out = tmp_path_factory.mktemp("eval")
     run_dir = tmp_path_factory.mktemp("nobattery_run")
     agent_config = compose_run_config(["experiment=goalA_nobattery", *TINY])
-    actor = Actor(hidden_sizes=(8,), action_dim=3).init(jax.random.PRNGKey(0), jnp.zeros(6))
+    agent_inputs = jnp.zeros(len(agent_config.env.observation_features))
+    actor = Actor(hidden_sizes=(8,), action_dim=3).init(jax.random.PRNGKey(0), agent_inputs)
     printed = io.StringIO()
     with pytest.MonkeyPatch.context() as patch, contextlib.redirect_stdout(printed):
         patch.setattr(registry, "_load_policy", lambda path: (actor, agent_config))
