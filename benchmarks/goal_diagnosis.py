@@ -31,6 +31,7 @@ from benchmarks import record
 from quadnav_jax.agents import actor_critic
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import OBS_GOAL, OBS_POSITION, RunConfig, replace
+from quadnav_jax.envs.terminations import OUT_OF_BOUNDS, is_failure
 from quadnav_jax.runtime import configure_xla
 from quadnav_jax.training.loop import make_train_fns, split_seed_key
 
@@ -98,19 +99,16 @@ def goal_rows(config: RunConfig, carry, new, evaluators, start_obs) -> list[dict
 
 
 class _Block:
-    """Numpy views of one block's stored transitions, with the out-of-bounds flag derived."""
+    """Numpy views of one block's stored transitions, with failure and out-of-bounds flags."""
 
-    def __init__(self, stored, config: RunConfig):
+    def __init__(self, stored):
         for name in ("obs", "action", "reward", "next_obs", "terminal", "episode_end"):
             setattr(self, name, np.asarray(getattr(stored, name)))
-        # A failure end (crash, instability, empty battery, leaving the arena), and of those the
-        # ones beyond the arena's x/y walls or ceiling (a ground crash and leaving through the
-        # floor are not told apart by the stored transition).
-        self.failed = (np.asarray(stored.failure) > 0) & (self.episode_end > 0)
-        position = self.next_obs[..., OBS_POSITION]
-        w = config.env.arena_half_width
-        outside = (np.abs(position[..., 0]) > w) | (np.abs(position[..., 1]) > w)
-        self.left_arena = self.failed & (outside | (position[..., 2] > config.env.arena_z_max))
+        # A failure end (crash, instability, empty battery, leaving the arena) by the stored
+        # termination reason, and of those the ones that left the arena.
+        termination = np.asarray(stored.termination)
+        self.failed = np.asarray(is_failure(termination)) & (self.episode_end > 0)
+        self.left_arena = self.failed & (termination == OUT_OF_BOUNDS)
 
 
 def diagnose(overrides: list[str], block: int, eval_episodes: int) -> list[dict]:
@@ -145,7 +143,7 @@ def diagnose(overrides: list[str], block: int, eval_episodes: int) -> list[dict]
         carry, metrics = run(carry, n)
         done += n
         steps = n * config.env_steps_per_iteration
-        new = _Block(_block_slice(carry.buffer.experience, before, before + steps, length), config)
+        new = _Block(_block_slice(carry.buffer.experience, before, before + steps, length))
         updating = max(float(metrics["updating"]), 1.0)
         for row in goal_rows(config, carry, new, evaluators, start_obs):
             row.update(
