@@ -75,6 +75,25 @@ def export_revision(revision: str, out_root: Path) -> tuple[str, Path]:
     return short, tree
 
 
+def revision_env(tree: Path) -> dict:
+    """The environment of a run of the exported revision in `tree`: its package first on the path,
+    the rest of the path (installed extras) after it. Raises unless a process started in `tree`
+    with it imports the revision's package (a baseline that ran this checkout would look fine)."""
+    path = os.pathsep.join(p for p in (str(tree), os.environ.get("PYTHONPATH")) if p)
+    env = dict(os.environ, PYTHONPATH=path)
+    probe = subprocess.run(
+        [sys.executable, "-c", "import quadnav_jax; print(quadnav_jax.__file__)"],
+        capture_output=True,
+        text=True,
+        cwd=tree,
+        env=env,
+        check=True,
+    ).stdout.strip()
+    if not Path(probe).resolve().is_relative_to(tree.resolve()):
+        raise RuntimeError(f"the baseline in {tree} imports quadnav_jax from {probe}")
+    return env
+
+
 def run_one(
     overrides: list[str],
     out_root: Path,
@@ -96,13 +115,14 @@ def run_one(
         "progress_bar=false",
         f"compilation_cache_dir={cache_dir}",
     ]
-    # The revision's package first on the path; the rest of the path (installed extras) after it.
-    path = os.pathsep.join(
-        p for p in (str(code[1]) if code else "", os.environ.get("PYTHONPATH")) if p
-    )
-    env = None if code is None else dict(os.environ, PYTHONPATH=path)
+    # `python -m` puts its working directory ahead of PYTHONPATH, so the revision's run starts in
+    # the revision's folder: from this checkout it would import this checkout's package.
+    env = None if code is None else revision_env(code[1])
+    cwd = None if code is None else code[1]
     started = time.time()
-    proc = subprocess.run(command, capture_output=True, text=True, timeout=timeout, env=env)
+    proc = subprocess.run(
+        command, capture_output=True, text=True, timeout=timeout, env=env, cwd=cwd
+    )
     wall = time.time() - started
     row = dict(
         overrides=" ".join(overrides),
@@ -204,7 +224,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     args = parser.parse_args(argv)
     import jax  # after configure_xla (and only to name the devices: the runs are subprocesses)
 
-    out_root = Path(args.out or tempfile.mkdtemp(prefix="time_to_solve_"))
+    out_root = Path(args.out or tempfile.mkdtemp(prefix="time_to_solve_")).resolve()
     out_root.mkdir(parents=True, exist_ok=True)
     print(f"jax {jax.__version__}, devices {jax.devices()}, {time.strftime('%Y-%m-%d %H:%M')}")
     codes = [None]
