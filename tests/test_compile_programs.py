@@ -1,10 +1,14 @@
 """benchmarks/compile_programs.py: its unrolled Threefry hash gives jax's bits."""
 
+import json
+import subprocess
+import sys
+from pathlib import Path
+
 import jax
 import numpy as np
 from jax.extend.random import threefry2x32_p
 
-from benchmarks.compile_programs import sizes
 from quadnav_jax.runtime import unrolled_threefry
 
 
@@ -27,13 +31,38 @@ def test_unrolled_threefry_matches_the_known_answers_and_jax():
     assert all(np.array_equal(np.asarray(r), o) for r, o in zip(reference, ours, strict=True))
 
 
-def test_sizes_count_the_threefry_loops_of_a_program():
-    def draws(key):
-        a, b = jax.random.split(key)
-        return jax.random.normal(a, (3,)), jax.random.uniform(b, (5, 2))
+_COUNT_DRAWS = """
+import json, sys
+import jax
+from benchmarks.compile_programs import sizes
+from quadnav_jax import runtime
+if sys.argv[1] == "unrolled":
+    runtime.unroll_threefry_on_cpu()
+def draws(key):
+    a, b = jax.random.split(key)
+    return jax.random.normal(a, (3,)), jax.random.uniform(b, (5, 2))
+lowered = jax.jit(draws).lower(jax.random.PRNGKey(0))
+print(json.dumps(sizes(lowered.as_text(), lowered.compile().as_text())))
+"""
 
-    lowered = jax.jit(draws).lower(jax.random.PRNGKey(0))
-    counted = sizes(lowered.as_text(), lowered.compile().as_text())
-    # One hash per distinct shape of bits: the split and the two draws.
-    assert counted["threefry_loops"] == 3 and counted["stablehlo_whiles"] == 3
-    assert counted["hlo_fusions"] > 0
+
+def _count_draws(lowering: str) -> dict:
+    """sizes() of a program of one split and two draws, in a fresh process: the lowering of the
+    hash is process-wide (train.main unrolls it), so another test's call must not decide it."""
+    out = subprocess.run(
+        [sys.executable, "-c", _COUNT_DRAWS, lowering],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=Path(__file__).resolve().parents[1],
+    ).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def test_sizes_count_the_threefry_loops_of_a_program():
+    rolled, unrolled = _count_draws("rolled"), _count_draws("unrolled")
+    # One hash per distinct shape of bits: the split and the two draws; JAX's CPU lowering makes
+    # each a while loop, the unrolled one none.
+    assert rolled["threefry_loops"] == 3 and rolled["stablehlo_whiles"] == 3
+    assert unrolled["threefry_loops"] == 3 and unrolled["stablehlo_whiles"] == 0
+    assert rolled["hlo_fusions"] > 0 and unrolled["hlo_fusions"] > 0
