@@ -17,7 +17,6 @@ date, git commit, command) to results/benchmarks/clients_time_to_solve/<YYYYMMDD
 
 from __future__ import annotations
 
-import argparse
 import datetime
 import json
 import os
@@ -31,7 +30,6 @@ from pathlib import Path
 from typing import Any
 
 from benchmarks import record
-from quadnav_jax.runtime import configure_xla
 
 TRAINERS = {
     "td3": ("quadnav_jax.train", ["algo=td3", "target_success=0.99", "progress_bar=false"]),
@@ -165,8 +163,7 @@ def format_rows(rows: Sequence[dict[str, Any]]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> list[dict[str, Any]]:
     """Run the trainers one after another; print the table; write and return the rows."""
-    configure_xla()
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = record.benchmark_parser(__doc__, first_line_only=True)
     parser.add_argument("--trainers", nargs="+", default=list(TRAINERS), choices=list(TRAINERS))
     parser.add_argument("--physics", default="rigid", choices=("rigid", "mjx"))
     parser.add_argument("--timeout", type=float, default=1200, help="seconds per trainer")
@@ -177,8 +174,7 @@ def main(argv: Sequence[str] | None = None) -> list[dict[str, Any]]:
         default=[],
         help="more key=value overrides for every trainer (e.g. a smoke test's small budgets)",
     )
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     out_root = Path(args.out or tempfile.mkdtemp(prefix="clients_tts_"))
     out_root.mkdir(parents=True, exist_ok=True)
     host, commit = machine(), git_commit()  # the commit the runs start from

@@ -21,11 +21,9 @@ the options the driver gives it under that lowering.
 
 from __future__ import annotations
 
-import argparse
 import re
 import resource
 import shlex
-import sys
 
 import jax
 import jax.numpy as jnp
@@ -34,7 +32,7 @@ from benchmarks import record
 from benchmarks.benchlib import system_header
 from quadnav_jax.agents import Hyperparams
 from quadnav_jax.cli import compose_run_config
-from quadnav_jax.runtime import configure_xla, fast_compile_options, unroll_threefry_on_cpu
+from quadnav_jax.runtime import fast_compile_options, unroll_threefry_on_cpu
 from quadnav_jax.training.driver import with_finiteness_check
 from quadnav_jax.training.loop import make_train_fns, split_seed_key
 
@@ -114,11 +112,7 @@ def measure(overrides: list[str], repeats: int) -> list[dict]:
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Measure every configuration's programs; print them, write the rows."""
-    configure_xla()
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = record.benchmark_parser(__doc__)
     parser.add_argument(
         "--overrides",
         nargs="*",
@@ -134,8 +128,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
         help="the Threefry lowerings to measure, in this order (JAX's rolled CPU loop; "
         "runtime.unroll_threefry_on_cpu, which cannot be undone in the process, so last)",
     )
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     if args.threefry[-1:] != ["unrolled"] and "unrolled" in args.threefry:
         parser.error("--threefry: unrolled can only come last (it cannot be undone)")
     jax.config.update("jax_enable_compilation_cache", False)  # every compile cold

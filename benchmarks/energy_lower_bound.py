@@ -16,7 +16,6 @@ by the env's rules, which the replay's `steps` matches on the rigid backend.
 
 from __future__ import annotations
 
-import argparse
 import json
 from collections.abc import Sequence
 from pathlib import Path
@@ -24,13 +23,11 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks import record
-from quadnav_jax.runtime import configure_xla
 
 
 def main(argv: Sequence[str] | None = None) -> list[dict]:
     """Optimise from both starts, replay the best, print and return one row per start and the best."""
-    configure_xla()
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = record.benchmark_parser(__doc__, first_line_only=True)
     parser.add_argument("--physics", default="rigid", choices=("rigid", "mjx"))
     parser.add_argument("--experiment", default="energy_long")
     parser.add_argument("--iterations", type=int, default=300)
@@ -39,8 +36,7 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
         "--miss-penalty", type=float, default=1.0, help="battery units per metre missed"
     )
     parser.add_argument("--out", default="", help="JSON file for the rows")
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
 
     import jax  # after configure_xla: XLA reads its flags when the backend starts
 

@@ -23,7 +23,6 @@ published curve digitised into a CSV (speed_mps,power_w; the lowest speed taken 
 
 from __future__ import annotations
 
-import argparse
 import csv
 from collections.abc import Sequence
 
@@ -31,7 +30,6 @@ import numpy as np
 
 from benchmarks import record
 from benchmarks.published_power import ZENG2019, optima, zeng2019_power
-from quadnav_jax.runtime import configure_xla
 
 DEFAULT_SPEEDS = "0,2,4,6,8,10,12,14,16,18,20,22"
 
@@ -84,8 +82,7 @@ def validation_curve(
 
 def main(argv: Sequence[str] | None = None) -> list[dict]:
     """Print and return the validation rows (hover, curve, least-energy speed, reference)."""
-    configure_xla()
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = record.benchmark_parser(__doc__, first_line_only=True)
     parser.add_argument("--physics", default="rigid", choices=("rigid", "mjx"))
     parser.add_argument("--speeds", default=DEFAULT_SPEEDS, help="commanded speeds, m/s")
     parser.add_argument("--reference-csv", default="", help="published curve: speed_mps,power_w")
@@ -101,8 +98,7 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
     parser.add_argument(
         "--curve-json", default="", help="write the curve the report's figure is drawn from"
     )
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
 
     from quadnav_jax.envs.steady_flight import fly_level, steady_flight_config  # imports JAX
     from quadnav_jax.evaluation.io import save_json

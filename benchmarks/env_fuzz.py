@@ -12,8 +12,6 @@ got a bad action differs (bitwise) from its twin. A pass is 0 and 0 for every ba
 
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 
 import jax
@@ -24,7 +22,6 @@ from benchmarks import record
 from benchmarks.benchlib import print_table, system_header
 from quadnav_jax.config import EnvConfig
 from quadnav_jax.envs import AutoResetWrapper, QuadNavEnv
-from quadnav_jax.runtime import configure_xla
 
 BAD_VALUES = (np.nan, np.inf, -np.inf, 1e9, -1e9, 1e30, -3.0, 7.5)
 
@@ -95,16 +92,13 @@ def fuzz_backend(physics: str, num_envs: int, steps: int, chunk_steps: int, seed
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Fuzz every backend; print the table, write the rows."""
-    configure_xla()
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = record.benchmark_parser(__doc__, first_line_only=True)
     parser.add_argument("--backends", default="mjx,rigid")
     parser.add_argument("--num-envs", type=int, default=8192)
     parser.add_argument("--steps", type=int, default=611, help="control steps per backend")
     parser.add_argument("--chunk-steps", type=int, default=47, help="steps per compiled call")
     parser.add_argument("--seed", type=int, default=0)
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     print(
         system_header("env_fuzz: NaN/inf/1e9 actions, finiteness and isolation between envs"),
         flush=True,

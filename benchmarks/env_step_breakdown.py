@@ -19,9 +19,7 @@ Each row's increment over the one before is what that layer costs.
 
 from __future__ import annotations
 
-import argparse
 import functools
-import sys
 
 import jax
 
@@ -36,7 +34,6 @@ from benchmarks.env_throughput import (
 )
 from quadnav_jax.config import EnvConfig
 from quadnav_jax.envs import QuadNavEnv
-from quadnav_jax.runtime import configure_xla
 
 
 def first_states(env: QuadNavEnv, batch: int):
@@ -78,17 +75,12 @@ def reset_loop(env: QuadNavEnv, batch: int):
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Time the layers at every batch size; print the table, write the rows."""
-    configure_xla()
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = record.benchmark_parser(__doc__)
     parser.add_argument("--backend", default="rigid", choices=("rigid", "mjx"))
     parser.add_argument("--batch-sizes", default="1000,10000")
     parser.add_argument("--target-seconds", type=float, default=0.5)
     parser.add_argument("--repeats", type=int, default=5)
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     env = QuadNavEnv(EnvConfig(physics=args.backend))
     substeps = env.substeps
     print(

@@ -15,9 +15,6 @@ full-env / bare says what fraction of the raw physics rate survives the env arou
 
 from __future__ import annotations
 
-import argparse
-import sys
-
 import jax
 import jax.numpy as jnp
 from mujoco import mjx
@@ -35,7 +32,6 @@ from benchmarks.formatting import format_rate
 from quadnav_jax.config import EnvConfig
 from quadnav_jax.envs import AutoResetWrapper, QuadNavEnv
 from quadnav_jax.physics.base import VehicleParams
-from quadnav_jax.runtime import configure_xla
 
 HOVER_HEIGHT = 1.0  # m: bare physics starts in level flight, the state of most of an episode
 
@@ -122,9 +118,7 @@ def full_env_loop(env: QuadNavEnv, batch: int, seed: int = 0, auto_reset: bool =
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Time every backend at every batch size; print the table, write the rows."""
-    configure_xla()
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = record.benchmark_parser(__doc__, first_line_only=True)
     parser.add_argument(
         "--batch-sizes",
         default="64,256,1024",
@@ -139,8 +133,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     )
     parser.add_argument("--repeats", type=int, default=5)
     benchlib.add_budget_options(parser)
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
 
     print(system_header("env_throughput: bare physics step vs full QuadNavEnv step"), flush=True)
     budget = Budget(args.time_budget)

@@ -16,7 +16,6 @@ Compile time is excluded (one warm-up call first); the figure is the median wall
 
 from __future__ import annotations
 
-import argparse
 import datetime
 import functools
 import statistics
@@ -31,7 +30,6 @@ from quadnav_jax.cli import compose_run_config
 from quadnav_jax.controller_registry import build_controllers
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
 from quadnav_jax.evaluation.rollout import episode_keys, evaluate_controllers
-from quadnav_jax.runtime import configure_xla
 
 
 def _fixed_length_evaluate(env, controllers, params, key, num_episodes: int, num_steps: int):
@@ -124,9 +122,8 @@ def time_backend(physics: str, num_episodes: int, repeats: int, seed: int) -> li
 
 def main(argv: Sequence[str] | None = None) -> list[dict]:
     """Time both rollouts on each backend; print a table and return its rows."""
-    configure_xla()  # before the first computation: XLA reads its flags when the backend starts
-    parser = argparse.ArgumentParser(
-        prog="python -m benchmarks.evaluate_time", description=__doc__.split("\n")[0]
+    parser = record.benchmark_parser(
+        __doc__, first_line_only=True, prog="python -m benchmarks.evaluate_time"
     )
     parser.add_argument(
         "--physics", default="rigid,mjx", help="comma-separated backends (default rigid,mjx)"
@@ -140,8 +137,7 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
     parser.add_argument(
         "--seed", type=int, default=12345, help="evaluation key (the CLI's eval_seed)"
     )
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     device = jax.devices()[0]
     print(
         f"# evaluate_time: {datetime.datetime.now(datetime.UTC):%Y-%m-%d %H:%M} UTC, "

@@ -18,9 +18,7 @@ prints one row per goal of the goal set:
 
 from __future__ import annotations
 
-import argparse
 import shlex
-import sys
 import time
 
 import jax
@@ -32,7 +30,6 @@ from quadnav_jax.agents import actor_critic
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import OBS_GOAL, OBS_POSITION, RunConfig, replace
 from quadnav_jax.envs.terminations import OUT_OF_BOUNDS, is_failure
-from quadnav_jax.runtime import configure_xla
 from quadnav_jax.training.loop import make_train_fns, split_seed_key
 
 
@@ -168,16 +165,11 @@ def diagnose(overrides: list[str], block: int, eval_episodes: int) -> list[dict]
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Diagnose every configuration; print per-goal rows per block, write them."""
-    configure_xla()
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = record.benchmark_parser(__doc__)
     parser.add_argument("--runs", nargs="+", default=["experiment=multigoal4 env.physics=rigid"])
     parser.add_argument("--block", type=int, default=25_000, help="transitions per report")
     parser.add_argument("--eval-episodes", type=int, default=20, help="per goal, per report")
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     rows = []
     for spec in args.runs:
         rows += diagnose(shlex.split(spec), args.block, args.eval_episodes)

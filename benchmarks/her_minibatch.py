@@ -21,9 +21,7 @@ of `--block` transitions samples `--batches` minibatches the way the learner doe
 
 from __future__ import annotations
 
-import argparse
 import shlex
-import sys
 import time
 
 import jax
@@ -35,7 +33,6 @@ from quadnav_jax.agents.her import last_in_episode
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import OBS_GOAL, OBS_POSITION, RunConfig
 from quadnav_jax.envs.terminations import CRASH_REASONS, OUT_OF_BOUNDS, SUCCESS, TIME_LIMIT
-from quadnav_jax.runtime import configure_xla
 from quadnav_jax.training.loop import HER_SEGMENT_LENGTH, make_train_fns, split_seed_key
 from quadnav_jax.training.replay import her_minibatch, make_replay_buffer
 
@@ -126,17 +123,12 @@ def diagnose(overrides: list[str], block: int, total: int, batches: int) -> list
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Diagnose each configuration; print and write one row per block."""
-    configure_xla()
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = record.benchmark_parser(__doc__)
     parser.add_argument("--runs", nargs="+", required=True, help="quoted override strings")
     parser.add_argument("--block", type=int, default=25_600, help="transitions per row")
     parser.add_argument("--total", type=int, default=102_400, help="transitions per run")
     parser.add_argument("--batches", type=int, default=4, help="minibatches sampled per row")
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     rows = []
     for spec in args.runs:
         rows += diagnose(shlex.split(spec), args.block, args.total, args.batches)

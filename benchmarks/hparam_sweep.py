@@ -26,7 +26,6 @@ from benchmarks import record
 from quadnav_jax.agents import Hyperparams
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import ConfigError, replace
-from quadnav_jax.runtime import configure_xla
 from quadnav_jax.training.loop import make_train
 
 COMPILE_EVENT = "/jax/core/compile/backend_compile_duration"
@@ -34,9 +33,7 @@ COMPILE_EVENT = "/jax/core/compile/backend_compile_duration"
 
 def parse_args(argv: Sequence[str]) -> tuple[argparse.Namespace, list[str]]:
     """(--key, --values, --seed) and the remaining `key=value` train overrides."""
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = record.benchmark_parser(__doc__)
     parser.add_argument(
         "--key", default="agent.tau", help="agent.<field> of quadnav_jax.agents.Hyperparams"
     )
@@ -67,7 +64,6 @@ def summarise(curve: dict, index: int, solved_success: float) -> dict:
 
 def main(argv: Sequence[str] | None = None) -> list[dict]:
     """Train every value of `--key` at once, print one table row per value, return the rows."""
-    configure_xla()  # before JAX starts its backend (XLA reads its flags then)
     args, overrides = parse_args(sys.argv[1:] if argv is None else argv)
     config = compose_run_config(overrides)
     section, _, name = args.key.partition(".")

@@ -11,9 +11,7 @@ environment, e.g. `pip install --target /some/dir l2f`, and point `PYTHONPATH` t
 
 from __future__ import annotations
 
-import argparse
 import os
-import sys
 import time
 
 import numpy as np
@@ -63,14 +61,10 @@ def measure_l2f(envs: int = 8192, seconds: float = 2.0) -> dict:
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Time the L2F step at each batch; print the rates and write the rows."""
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = record.benchmark_parser(__doc__)
     parser.add_argument("--envs", default="8192", help="comma-separated batch sizes")
     parser.add_argument("--seconds", type=float, default=2.0, help="per timed repeat")
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     rows = [measure_l2f(int(n), args.seconds) for n in args.envs.split(",")]
     for row in rows:
         rate = f"{row['steps_per_s']:,.0f} steps/s" if "steps_per_s" in row else row["error"]

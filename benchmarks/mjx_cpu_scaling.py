@@ -15,10 +15,8 @@ average is printed before and after, so a run can be judged.
 
 from __future__ import annotations
 
-import argparse
 import os
 import statistics
-import sys
 import time
 
 import jax
@@ -28,7 +26,6 @@ from mujoco import mjx
 from benchmarks import record
 from benchmarks.benchlib import parse_ints, print_table, system_header
 from quadnav_jax.physics import load_mj_model
-from quadnav_jax.runtime import configure_xla
 
 
 def chunked_vmap(fn, chunk: int):
@@ -69,15 +66,12 @@ def timed(call, repeats: int) -> tuple[float, float, float]:
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Measure every batch size; print the table, write the rows."""
-    configure_xla()
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = record.benchmark_parser(__doc__, first_line_only=True)
     parser.add_argument("--batch-sizes", default="512,1024,2048,4096,8192")
     parser.add_argument("--loop-steps", type=int, default=20)
     parser.add_argument("--chunk", type=int, default=1024)
     parser.add_argument("--repeats", type=int, default=7)
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     print(system_header("mjx_cpu_scaling: per-env cost of a vmapped mjx.step vs batch"), flush=True)
 
     model = mjx.put_model(load_mj_model())

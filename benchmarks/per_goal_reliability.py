@@ -14,10 +14,8 @@ configuration: mean success of best and final actors, seeds whose every goal is 
 
 from __future__ import annotations
 
-import argparse
 import json
 import shlex
-import sys
 import time
 
 import jax
@@ -27,7 +25,6 @@ import numpy as np
 from benchmarks import record
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import replace
-from quadnav_jax.runtime import configure_xla
 from quadnav_jax.training.loop import make_train, make_train_fns
 
 GOAL_FAILED = 0.9
@@ -79,16 +76,11 @@ def run_config(overrides: list[str], num_seeds: int, first_seed: int) -> dict:
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Run every configuration; print one JSON line each and a summary, write the rows."""
-    configure_xla()
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = record.benchmark_parser(__doc__)
     parser.add_argument("--runs", nargs="+", default=["experiment=multigoal4 env.physics=rigid"])
     parser.add_argument("--num-seeds", type=int, default=5)
     parser.add_argument("--first-seed", type=int, default=0)
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     print(f"jax {jax.__version__}, devices {jax.devices()}", flush=True)
     rows = []
     for spec in args.runs:

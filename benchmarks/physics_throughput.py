@@ -25,10 +25,8 @@ The peer is installed apart (BENCHMARKS.md, "crazyflow install"): see PEER_INSTA
 
 from __future__ import annotations
 
-import argparse
 import os
 import shlex
-import sys
 import time
 
 # crazyflow requires SciPy's array API mode, which must be set before anything imports scipy.
@@ -55,7 +53,6 @@ from benchmarks.env_throughput import (
 from benchmarks.formatting import format_rate
 from quadnav_jax.config import EnvConfig
 from quadnav_jax.envs import QuadNavEnv
-from quadnav_jax.runtime import configure_xla
 
 CPU_BATCHES = "1,10,100,1000,10000"
 GPU_BATCHES = "1,100,10000,100000,1000000"
@@ -143,17 +140,14 @@ def crazyflow_gym_call(crazyflow, batch: int, device: str):
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Time every case at every batch size; print the tables, write the rows."""
-    configure_xla()
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = record.benchmark_parser(__doc__, first_line_only=True)
     parser.add_argument("--gpu", action="store_true", help=f"GPU batch sizes {GPU_BATCHES}")
     parser.add_argument("--batch-sizes", default="", help=f"comma list (default CPU {CPU_BATCHES})")
     parser.add_argument("--cases", default=",".join(OURS + PEER), help="comma list of case names")
     parser.add_argument("--target-seconds", type=float, default=0.5)
     parser.add_argument("--repeats", type=int, default=3)
     benchlib.add_budget_options(parser)
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     cases = [c.strip() for c in args.cases.split(",")]
     unknown = [c for c in cases if c not in OURS + PEER]
     if unknown:

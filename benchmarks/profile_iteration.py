@@ -20,9 +20,7 @@ TensorBoard's profile plugin or Perfetto).
 
 from __future__ import annotations
 
-import argparse
 import shlex
-import sys
 
 import jax
 import jax.numpy as jnp
@@ -34,7 +32,6 @@ from quadnav_jax.agents import actor_critic
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import replace
 from quadnav_jax.envs import AutoResetWrapper
-from quadnav_jax.runtime import configure_xla
 from quadnav_jax.training.loop import make_train_fns
 
 DEFAULT_TRACE_DIR = "runs/profile_trace"  # under runs/, which git ignores
@@ -100,11 +97,7 @@ def memory_grid(overrides: list[str], env_counts: list[int], buffer_sizes: list[
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Profile every configuration; print the tables, write the rows."""
-    configure_xla()
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = record.benchmark_parser(__doc__)
     parser.add_argument(
         "--overrides", nargs="*", default=[""], help="quoted train override strings, one per case"
     )
@@ -120,8 +113,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
         metavar="DIR",
         help=f"write a jax.profiler trace of 3 iterations to DIR (default {DEFAULT_TRACE_DIR})",
     )
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     print(system_header("profile_iteration"), flush=True)
     limits = ceilings(args.matmul_size, args.stream_mib * 2**20)
     print(

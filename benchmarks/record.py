@@ -1,12 +1,18 @@
 """Where a benchmark's figures go: `results/benchmarks/<script>/<date>_<device>.json`.
 
-Every script in `benchmarks/` ends its `main()` with
+Every script in `benchmarks/` starts its `main()` with
+
+    parser = record.benchmark_parser(__doc__)  # configure_xla(), then the script's parser
+    parser.add_argument(...)  # the script's own options
+    args, argv = record.parse_benchmark_args(parser, argv)  # adds --results-dir, parses
+
+and ends it with
 
     record.write_rows("env_throughput", rows, argv, root=args.results_dir)
 
 where `rows` is a list of JSON-able dicts (the figures; nested dicts and lists are fine, NaN and
 infinities become null), `argv` the script's arguments (`sys.argv[1:]` when `main` was given
-none) and `root` what `add_results_option` parsed (default results/benchmarks of this checkout).
+none) and `root` what `--results-dir` parsed (default results/benchmarks of this checkout).
 The file is one JSON object:
 
     machine     {"cpu": CPU model, "cores": cores this process may use,
@@ -40,6 +46,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from quadnav_jax.runtime import configure_xla
+
 REPOSITORY = Path(__file__).resolve().parents[1]
 RESULTS_ROOT = REPOSITORY / "results" / "benchmarks"
 
@@ -52,6 +60,29 @@ def add_results_option(parser: argparse.ArgumentParser) -> None:
         help="root of the JSON results, <root>/<script>/<date>_<device>.json "
         "(default: results/benchmarks of this checkout)",
     )
+
+
+def benchmark_parser(
+    doc: str, *, first_line_only: bool = False, prog: str | None = None
+) -> argparse.ArgumentParser:
+    """Apply `configure_xla()` (before JAX's backend starts, which reads XLA_FLAGS) and return a
+    benchmark's parser, described by its docstring `doc` as written (or by its first line)."""
+    configure_xla()
+    if first_line_only:
+        return argparse.ArgumentParser(prog=prog, description=doc.split("\n")[0])
+    return argparse.ArgumentParser(
+        prog=prog, description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+
+
+def parse_benchmark_args(
+    parser: argparse.ArgumentParser, argv: Sequence[str] | None
+) -> tuple[argparse.Namespace, list[str]]:
+    """Add `--results-dir` (last, so --help lists it after the script's options) and parse `argv`
+    (None: sys.argv[1:]); returns the options and the argv parsed, write_rows' command line."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    add_results_option(parser)
+    return parser.parse_args(argv), argv
 
 
 def _version(package: str) -> str | None:

@@ -16,7 +16,6 @@ successful ones, and the wall time of training. Returns the row.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from collections.abc import Sequence
@@ -24,13 +23,12 @@ from typing import Any
 
 import numpy as np
 
-from quadnav_jax.runtime import configure_xla
+from benchmarks import record
 
 
 def main(argv: Sequence[str] | None = None) -> list[dict[str, Any]]:
     """Train, evaluate, print the row and return it."""
-    configure_xla()
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = record.benchmark_parser(__doc__, first_line_only=True)
     parser.add_argument("--timesteps", type=int, default=100_000)
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--physics", default="rigid", choices=("rigid", "mjx"))

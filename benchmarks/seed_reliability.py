@@ -20,11 +20,9 @@ only the evaluation grid differs (a fixed iteration interval, see training/loop.
 
 from __future__ import annotations
 
-import argparse
 import datetime
 import json
 import shlex
-import sys
 import time
 from importlib import resources
 from pathlib import Path
@@ -37,7 +35,6 @@ from benchmarks import record
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import RunConfig, replace
 from quadnav_jax.evaluation.metrics import bootstrap_ci
-from quadnav_jax.runtime import configure_xla
 from quadnav_jax.training.loop import make_train, make_train_fns
 
 PAPER_ORDER = ("goalA", "goalB", "goalA_nobattery", "multigoal4", "anygoal")
@@ -230,11 +227,7 @@ def merge_with_todays_file(rows: list[dict], root: str | Path) -> tuple[list[dic
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Run every experiment and configuration; print one JSON line each and the table, write the rows."""
-    configure_xla()
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = record.benchmark_parser(__doc__)
     parser.add_argument(
         "--runs", nargs="+", default=[""], help="one quoted override string per configuration"
     )
@@ -253,8 +246,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
         help="keep the rows of today's file for this device that this call does not rerun "
         "(one benchmark split over several calls)",
     )
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     experiments = args.experiments or default_experiments()
     print(
         f"jax {jax.__version__}, devices {jax.devices()}, {time.strftime('%Y-%m-%d %H:%M')}; "

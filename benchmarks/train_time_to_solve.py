@@ -33,7 +33,6 @@ import time
 from pathlib import Path
 
 from benchmarks import record
-from quadnav_jax.runtime import configure_xla
 
 # The external reference (quoted, not measured here): L2F's own TD3 quadrotor training, 300k
 # steps with a fixed budget, timed on this project's 2-core CPU on 2026-12-15 (its 4.9 s C++
@@ -183,11 +182,7 @@ def run_configuration(
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Run every configuration (cold, and warm with --warm); print the tables, write the rows."""
-    configure_xla()
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = record.benchmark_parser(__doc__)
     parser.add_argument(
         "--runs", nargs="+", default=[""], help="one quoted override string per run"
     )
@@ -220,8 +215,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
         action="store_true",
         help="time L2F's simulator step (the l2f package) in the same call, if installed",
     )
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     import jax  # after configure_xla (and only to name the devices: the runs are subprocesses)
 
     out_root = Path(args.out or tempfile.mkdtemp(prefix="time_to_solve_")).resolve()

@@ -10,9 +10,6 @@ the learner update?
 
 from __future__ import annotations
 
-import argparse
-import sys
-
 import flax.linen as nn
 import jax
 import jax.numpy as jnp
@@ -22,7 +19,6 @@ from benchmarks.benchlib import parse_ints, print_table, system_header, time_loo
 from quadnav_jax.agents.networks import Critic
 from quadnav_jax.config import AgentConfig, EnvConfig, RunConfig
 from quadnav_jax.envs import QuadNavEnv
-from quadnav_jax.runtime import configure_xla
 
 LEARNING_RATE = 1e-6  # plain SGD: the values only need to change from step to step
 
@@ -82,16 +78,11 @@ def gradient_loops(batch: int, hidden: tuple[int, ...], obs_dim: int, action_dim
 
 def main(argv: list[str] | None = None) -> list[dict]:
     """Time both layouts at every batch size; print the table, write the rows."""
-    configure_xla()
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = record.benchmark_parser(__doc__)
     parser.add_argument("--batch-sizes", default=str(RunConfig().batch_size))
     parser.add_argument("--target-seconds", type=float, default=0.3)
     parser.add_argument("--repeats", type=int, default=5)
-    record.add_results_option(parser)
-    args = parser.parse_args(argv)
+    args, argv = record.parse_benchmark_args(parser, argv)
     hidden = tuple(AgentConfig().critic_hidden_sizes)
     env = QuadNavEnv(EnvConfig())  # the default task's observation (eq. 1) and action sizes
     print(system_header(f"twin critic: two stacks vs vmapped stacked params, hidden {hidden}"))
