@@ -214,8 +214,9 @@ def train_single(
 
     # The best actor's checkpoint is written on a thread of its own: orbax takes ~0.2 s per
     # save, mostly waiting (~0.05 s of CPU), and on a fine evaluation grid the best improves
-    # often. Writes keep their order; the latest checkpoint, the end of the run and an error
-    # first wait for them (that wait is counted in checkpoint_seconds).
+    # often. Writes keep their order; every latest checkpoint (the end of the run's included)
+    # first waits for them (that wait is counted in checkpoint_seconds), and so does an error
+    # that ends the loop, which stays the error raised (a failed write is noted on it).
     best_writer = concurrent.futures.ThreadPoolExecutor(1)
     best_writes: list[concurrent.futures.Future] = []
 
@@ -227,11 +228,13 @@ def train_single(
         )
 
     def wait_for_best_writes() -> None:
+        """Wait for the pending best-checkpoint writes, in order; a failed one raises here."""
         started = time.time()
-        for write in best_writes:
-            write.result()  # a failed write raises here
-        best_writes.clear()
-        loop.checkpoint_seconds += time.time() - started
+        try:
+            while best_writes:
+                best_writes.pop(0).result()
+        finally:
+            loop.checkpoint_seconds += time.time() - started
 
     def save_latest() -> None:
         nonlocal last_save
@@ -354,12 +357,18 @@ def train_single(
             if stop.signal is not None:
                 status = "interrupted"
                 break
+    except BaseException as error:
+        # The best actor so far reaches the disk before the error leaves, and the error is what
+        # the user sees: a write that failed meanwhile would otherwise replace it.
+        for write in best_writes:
+            if (write_error := write.exception()) is not None:
+                error.add_note(f"writing the best checkpoint also failed: {write_error!r}")
+        raise
     finally:
         bar.close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-        wait_for_best_writes()
-        best_writer.shutdown()
+        best_writer.shutdown(wait=False)  # no more writes; save_latest awaits the pending ones
     save_latest()
     if (
         loop.evaluations == 0

@@ -1,6 +1,8 @@
 """In-process guards of a training run: a diverging learner stops with the iteration and the
-quantity (the last good checkpoint kept), overwrite=true replaces an earlier run, and a budget
-too short for a periodic evaluation says so and still logs the end-of-run evaluation."""
+quantity (the last good checkpoint kept), overwrite=true replaces an earlier run, a budget
+too short for a periodic evaluation says so and still logs the end-of-run evaluation, and a
+failed background write of the best checkpoint neither hides the error that ended the loop nor
+goes unreported."""
 
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ import numpy as np
 import pytest
 
 from quadnav_jax.cli import compose_run_config
-from quadnav_jax.training import checkpoint
+from quadnav_jax.training import checkpoint, run_log
 from quadnav_jax.training.driver import train_single
 from quadnav_jax.training.guard import NonFiniteError
 from quadnav_jax.training.loop import make_train_fns
@@ -88,3 +90,47 @@ def test_short_budget_warns_and_overwrite_replaces_the_run(tmp_path, capsys):
         )["transitions"]
         == 32
     )
+
+
+# Evaluations every 3 iterations of the 10 (tiny: 4 episodes of ~12 steps, 16 transitions per
+# iteration), and no latest checkpoint before the run's end (its wait would raise first).
+FEW_CHECKPOINTS = [*TINY, "checkpoint_every_iterations=1000", "checkpoint_every_seconds=1e6"]
+
+
+def _failing_best_writes(monkeypatch) -> list[int]:
+    """checkpoint.save_best raising OSError (it runs on the driver's writer thread); returns the
+    steps it was asked to write."""
+    steps: list[int] = []
+
+    def save_best(run_dir, step, actor_params, info):
+        steps.append(step)
+        raise OSError("disk full")
+
+    monkeypatch.setattr(checkpoint, "save_best", save_best)
+    return steps
+
+
+def test_the_error_that_ended_the_loop_is_raised_with_the_failed_best_write_noted(
+    tmp_path, monkeypatch
+):
+    steps = _failing_best_writes(monkeypatch)
+    curve_row = run_log.RunLog.row
+
+    def row(self, table, values):
+        # The second periodic evaluation fails after the first one's best write was queued.
+        if table == "test_curve" and (tmp_path / "test_curve.csv").exists():
+            raise RuntimeError("the loop's own error")
+        curve_row(self, table, values)
+
+    monkeypatch.setattr(run_log.RunLog, "row", row)
+    with pytest.raises(RuntimeError, match="the loop's own error") as err:
+        train_single(compose_run_config(FEW_CHECKPOINTS), tmp_path)
+    assert steps == [3]  # the write was waited for before the error left
+    assert err.value.__notes__ == ["writing the best checkpoint also failed: OSError('disk full')"]
+
+
+def test_a_failed_best_write_alone_stops_the_run_at_its_end(tmp_path, monkeypatch):
+    steps = _failing_best_writes(monkeypatch)
+    with pytest.raises(OSError, match="disk full"):
+        train_single(compose_run_config(FEW_CHECKPOINTS), tmp_path)
+    assert steps and not (tmp_path / checkpoint.LOOP_STATE_FILE).exists()  # no latest after it
