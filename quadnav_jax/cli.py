@@ -1,6 +1,6 @@
 """The command line of every entry point: `python -m quadnav_jax.<entry> key=value ...`.
 
-One grammar (hydra's override grammar) and one typing (against the dataclasses of config.py) for
+One grammar (hydra's override grammar) and one typing (against the dataclasses of quadnav_jax.config) for
 both ways a RunConfig is made from a command line: `compose_run_config` (experiments/config.yaml,
 its groups and the overrides) and `apply_overrides` (a saved config, e.g. on resume, and the
 overrides). `parse_command_line` is what each entry point's `main` calls: it also handles
@@ -99,7 +99,7 @@ def _typed(hint: Any, value: Any, key: str) -> Any:
             )
         return typed_values(hint, value, f"{key}.")
     if hint in (bool, int, float):
-        return check_value_type(key, hint, value)  # config.py's one typing of a leaf value
+        return check_value_type(key, hint, value)  # quadnav_jax.config's one typing of a leaf value
     if hint is str:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             return str(value)  # hydra's grammar reads name=123 as an int
@@ -143,7 +143,7 @@ def _run_config(values: dict[str, Any]) -> RunConfig:
 
 
 def field_docs(cls: type) -> dict[str, str]:
-    """{field: its one-line docstring} of a dataclass of config.py (the string under each field)."""
+    """{field: its one-line docstring} of a dataclass of quadnav_jax.config (the string under each field)."""
     body = ast.parse(textwrap.dedent(inspect.getsource(cls))).body[0].body  # type: ignore[attr-defined]
     docs = {}
     for node, after in zip(body, body[1:]):
@@ -261,7 +261,7 @@ _ConfigDumper.add_representer(list, _represent_list)
 
 
 def config_yaml(config: RunConfig) -> str:
-    """The resolved config as YAML (the keys in config.py's order)."""
+    """The resolved config as YAML (the keys in quadnav_jax.config's order)."""
     return yaml.dump(to_dict(config), Dumper=_ConfigDumper, sort_keys=False)
 
 
@@ -280,7 +280,7 @@ def usage(prog: str, description: str = "", keys: Sequence[str] = ()) -> str:
         )
     lines += [
         "",
-        "keys: every field of quadnav_jax/config.py (RunConfig and its sections "
+        "keys: every field of quadnav_jax/config/ (RunConfig and its sections "
         + ", ".join(
             f"{f.name}.*"
             for f in dataclasses.fields(RunConfig)

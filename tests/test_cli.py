@@ -199,7 +199,7 @@ def test_help_lists_the_groups_of_the_experiments_folder_and_the_keys(flag, caps
     assert exit_info.value.code == 0
     text = capsys.readouterr().out
     assert text.startswith("usage: python -m quadnav_jax.differentiable.tune_pid")
-    assert "Tune the PID." in text and "--print-config" in text and "quadnav_jax/config.py" in text
+    assert "Tune the PID." in text and "--print-config" in text and "quadnav_jax/config/" in text
     defaults = yaml.safe_load((EXPERIMENTS_DIR / "config.yaml").read_text())["defaults"]
     for group in ("experiment", "algo", "preset"):
         line = next(line for line in text.splitlines() if line.strip().startswith(f"{group}="))
@@ -211,7 +211,7 @@ def test_help_lists_the_groups_of_the_experiments_folder_and_the_keys(flag, caps
 
 
 def test_every_field_of_every_section_is_typed():
-    """The schema walk knows every field type in config.py (a new type must be taught to it)."""
+    """The schema walk knows every field type in quadnav_jax.config (a new type must be taught to it)."""
 
     def walk(cls: type, level: str) -> None:
         values = to_dict(cls())

@@ -51,7 +51,7 @@ def test_video_options_are_config_overrides():
     )
     assert config.name == "goalB"
     assert (config.video.episode, config.video.fps, config.video.format) == (4, 10, "mp4")
-    assert (config.video.width, config.video.height) == (480, 360)  # defaults from config.py
+    assert (config.video.width, config.video.height) == (480, 360)  # defaults from config/tools.py
     with pytest.raises(ConfigError, match="valid choices"):
         compose_run_config(["video.format=avi"])
     with pytest.raises(ConfigError):

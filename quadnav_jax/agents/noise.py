@@ -22,7 +22,7 @@ from quadnav_jax.config import EPSILON_CLOCK_CHOICES, AgentConfig
 
 ArrayLike = jax.Array | float
 
-# The paper's OU parameters (section 3.4), whose one home is AgentConfig in quadnav_jax/config.py.
+# The paper's OU parameters (section 3.4), whose one home is AgentConfig in quadnav_jax/config/agent.py.
 OU_MU = AgentConfig.ou_mu
 OU_SIGMA = AgentConfig.ou_sigma
 OU_THETA = AgentConfig.ou_theta

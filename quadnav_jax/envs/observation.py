@@ -1,6 +1,6 @@
 """The observation vector: eq. 1's entries, and the goal-relative ones of `observation=relative`.
 
-Its layout is written once, in config.py (OBS_POSITION, OBS_GOAL, OBS_BATTERY,
+Its layout is written once, in config/observation.py (OBS_POSITION, OBS_GOAL, OBS_BATTERY,
 `EnvConfig.observation_features`); these functions are the only code that fills it, so the env,
 HER's goal relabelling and the policy's observation adapter agree by construction.
 """

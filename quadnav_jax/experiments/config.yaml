@@ -1,5 +1,5 @@
 # Entry config of `python -m quadnav_jax.train` and `python -m quadnav_jax.evaluate`.
-# Every key and its default comes from quadnav_jax/config.py (RunConfig, EnvConfig, AgentConfig),
+# Every key and its default comes from quadnav_jax/config/ (RunConfig, EnvConfig, AgentConfig),
 # stored as the node `base`; the groups below only override. Choose with e.g.
 #   experiment=goalB algo=ddpg preset=paper seed=3 num_envs=128 env.battery_capacity=150
 defaults:

@@ -127,7 +127,7 @@ def quadrotor_spec(path: str | None = None) -> QuadrotorSpec:
 def check_env_model(env_config: EnvConfig) -> None:
     """ConfigError naming the key unless `env.model_path` is a readable MJCF of the quadrotor and
     `env.control_period` a whole number of its timestep: the config checks the MJCF alone cannot
-    make (config.py reads no files), run before anything is written or compiled."""
+    make (quadnav_jax.config reads no files), run before anything is written or compiled."""
     try:
         timestep = quadrotor_spec(env_config.model_path).timestep
     except FileNotFoundError as err:

@@ -1,7 +1,7 @@
 # @package _global_
 # brax's PPO (brax.training.agents.ppo) on the same env, through quadnav_jax.envs.wrap_for_brax:
 #   python -m quadnav_jax.apps.train_brax experiment=goalA algo=brax_ppo env.physics=rigid
-# Every option and its default: BraxConfig in quadnav_jax/config.py.
+# Every option and its default: BraxConfig in quadnav_jax/config/tools.py.
 brax:
   algorithm: ppo
   num_timesteps: 400000

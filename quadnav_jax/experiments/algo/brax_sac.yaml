@@ -1,7 +1,7 @@
 # @package _global_
 # brax's SAC (brax.training.agents.sac) on the same env, through quadnav_jax.envs.wrap_for_brax:
 #   python -m quadnav_jax.apps.train_brax experiment=goalA algo=brax_sac env.physics=rigid
-# Every option and its default: BraxConfig in quadnav_jax/config.py. Rewards scaled by 10: the
+# Every option and its default: BraxConfig in quadnav_jax/config/tools.py. Rewards scaled by 10: the
 # per-step terms of eq. 4 are small beside SAC's entropy term.
 brax:
   algorithm: sac
