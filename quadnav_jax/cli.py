@@ -35,11 +35,11 @@ from hydra.errors import HydraException
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from quadnav_jax import config as config_module
 from quadnav_jax.config import (
     ConfigError,
     RunConfig,
     check_value_type,
+    field_types,
     run_config_from_dict,
     to_dict,
 )
@@ -56,13 +56,9 @@ HELP_FLAGS = ("-h", "--help")
 # --------------------------------------------------------------------------------------------
 # The schema: dataclass fields, their types and their one-line docstrings
 # --------------------------------------------------------------------------------------------
-def _hints(cls: type) -> dict[str, Any]:
-    return typing.get_type_hints(cls, vars(config_module))
-
-
 def _section_class(cls: type, key: str) -> type | None:
     """The dataclass behind `key` of `cls` if that field is a section (e.g. RunConfig.env), else None."""
-    hint = _hints(cls).get(key)
+    hint = field_types(cls).get(key)
     return hint if isinstance(hint, type) and dataclasses.is_dataclass(hint) else None
 
 
@@ -130,7 +126,7 @@ def _typed(hint: Any, value: Any, key: str) -> Any:
 def typed_values(cls: type, values: dict[str, Any], level: str = "") -> dict[str, Any]:
     """`values` (a plain nested dict, as composed) typed against dataclass `cls`; an unknown key
     is an error that lists the valid keys of its own level."""
-    hints = _hints(cls)
+    hints = field_types(cls)  # resolved in the module of `cls`, as its own checks resolve them
     valid = [f.name for f in dataclasses.fields(cls)]
     for name in values:
         if name not in hints:

@@ -15,6 +15,7 @@ from quadnav_jax.cli import (
     apply_overrides,
     compose_run_config,
     parse_command_line,
+    typed_values,
 )
 from quadnav_jax.config import ConfigError, EnvConfig, RunConfig, to_dict
 
@@ -239,3 +240,30 @@ def _text(value: object) -> str:
     if isinstance(value, list):
         return "[" + ",".join(_text(v) for v in value) + "]"
     return f"'{value}'" if isinstance(value, str) else str(value)
+
+
+# Names of this module only (quadnav_jax.config exports none of them): the schema must resolve a
+# class's annotations in the class's own module, as a section added to a config submodule would be.
+GainPair = tuple[float, float]
+
+
+@dataclasses.dataclass(frozen=True)
+class _Gains:
+    pair: GainPair = (1.0, 2.0)
+    label: str = "a"
+
+
+@dataclasses.dataclass(frozen=True)
+class _Tuning:
+    gains: _Gains = dataclasses.field(default_factory=_Gains)
+    steps: int = 3
+
+
+def test_field_types_are_resolved_in_the_module_of_each_class():
+    typed = typed_values(_Tuning, {"steps": 5, "gains": {"pair": [3, 4], "label": 12}})
+    assert typed == {"steps": 5, "gains": {"pair": (3.0, 4.0), "label": "12"}}
+    assert all(type(v) is float for v in typed["gains"]["pair"])  # GainPair's float, not int
+    with pytest.raises(ConfigError, match=re.escape("gains.pair=[1] must hold 2 values")):
+        typed_values(_Tuning, {"gains": {"pair": [1]}})
+    with pytest.raises(ConfigError, match="gains is a section"):
+        typed_values(_Tuning, {"gains": 3})

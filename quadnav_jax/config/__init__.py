@@ -66,7 +66,13 @@ from quadnav_jax.config.tools import (
     ReportConfig,
     VideoConfig,
 )
-from quadnav_jax.config.validation import LEARNING_RATE_MAX, ConfigError, Vec3, check_value_type
+from quadnav_jax.config.validation import (
+    LEARNING_RATE_MAX,
+    ConfigError,
+    Vec3,
+    check_value_type,
+    field_types,
+)
 from quadnav_jax.config.vehicle import ControllerConfig, EnergyConfig
 
 __all__ = [
@@ -112,6 +118,7 @@ __all__ = [
     "Vec3",
     "VideoConfig",
     "check_value_type",
+    "field_types",
     "replace",
     "run_config_from_dict",
     "to_dict",
