@@ -268,6 +268,12 @@ def usage(prog: str, description: str = "", keys: Sequence[str] = ()) -> str:
     lines = [f"usage: python -m {prog} [-h] [{PRINT_CONFIG_FLAG}] [key=value ...]", ""]
     if description:
         lines += [description.strip(), ""]
+    lines += [
+        "overrides (hydra's grammar): key=value for a key of RunConfig (seed=3), section.key=value",
+        "for a key of a section (env.physics=rigid), lists as key=[a,b], an empty string as key=,",
+        "and group=option to pick a config group's file (experiment=goalB)",
+        "",
+    ]
     lines.append(f"config groups (one file of {EXPERIMENTS_DIR}/<group>/ each, * = default):")
     for group, options in config_groups().items():
         lines.append(

@@ -14,7 +14,6 @@ periodic evaluation), `agent_final` its actor at the end of training.
 from __future__ import annotations
 
 import datetime
-import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -24,8 +23,8 @@ import jax
 from quadnav_jax.cli import (
     check_output_paths,
     check_run_folder,
-    compose_run_config,
     enable_compilation_cache,
+    parse_command_line,
     run_main,
 )
 from quadnav_jax.config import EnvConfig, RunConfig, to_dict
@@ -42,6 +41,18 @@ from quadnav_jax.evaluation.rollout import evaluate_controllers
 from quadnav_jax.physics.model import check_env_model
 from quadnav_jax.runtime import configure_xla
 
+PROG = "quadnav_jax.evaluate"
+KEYS = (
+    "controllers",
+    "agent_run",
+    "nobattery_run",
+    "pid_tuned_path",
+    "final_eval_episodes",
+    "eval_seed",
+    "out",
+    "compilation_cache_dir",
+)
+"""The keys its --help lists (the episodes are the experiment's env.*)."""
 REFERENCE_CONTROLLER = "straight_line"
 """Battery reference of the ratio column (docs/task.md "Baselines": the straight line at the
 limit is near-optimal)."""
@@ -223,8 +234,7 @@ def format_table(report: Mapping[str, Any]) -> str:
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Entry point: compose the config from `argv` (hydra overrides), evaluate, print, write."""
     configure_xla()  # before the backend starts: XLA reads its flags then
-    argv = list(sys.argv[1:] if argv is None else argv)
-    run_config = compose_run_config(argv)
+    run_config = parse_command_line(argv, PROG, __doc__, KEYS)
     out_dir = default_out_dir(run_config)
     check_output_paths(run_config, folders={"out": out_dir})
     check_env_model(run_config.env)

@@ -6,6 +6,13 @@ kept, as in section 3.4; evaluations every `eval_every_episodes` episodes of the
 expected length), logs and checkpoints. At the end the best actor is evaluated on
 `final_eval_episodes` episodes beside PID1, PID2 and the straight-line reference, on identical
 episodes, into RUN_DIR/final_eval.json. `num_seeds > 1` trains the seeds at once with jax.vmap.
+
+    python -m quadnav_jax.train experiment=goalA
+    python -m quadnav_jax.train experiment=goalB algo=ddpg env.physics=rigid seed=3 run_dir=runs/b3
+    python -m quadnav_jax.train resume=true run_dir=runs/b3 total_env_steps=400000
+
+A resume keeps the run's saved config (experiment, algo and preset included); the command line may
+change its budgets and switches only.
 """
 
 from __future__ import annotations
@@ -22,6 +29,26 @@ from typing import Any
 
 PROCESS_START = time.time()
 
+
+PROG = "quadnav_jax.train"
+KEYS = (
+    "seed",
+    "num_seeds",
+    "run_dir",
+    "resume",
+    "overwrite",
+    "num_envs",
+    "total_env_steps",
+    "total_episodes",
+    "eval_every_episodes",
+    "eval_episodes",
+    "final_eval_episodes",
+    "solved_success",
+    "target_success",
+    "progress_bar",
+    "compilation_cache_dir",
+)
+"""The run's keys its --help lists (the task is env.*, the learner agent.*)."""
 
 EXIT_TERMINATED_EARLY = 128 + signal.SIGTERM
 """Exit code of a SIGTERM before training's own handler (which checkpoints) is installed."""
@@ -114,6 +141,29 @@ def load_saved_config(run_dir: Path) -> RunConfig:
         ) from None
 
 
+def resolve_resume(config: RunConfig, overrides: list[str]) -> RunConfig:
+    """The config a command line runs: `config` itself, or on resume=true the run's saved config
+    with `overrides` applied (budgets and switches), once its folder is checked to be resumable."""
+    if not config.resume or config.brax.algorithm:  # a brax run has no resume
+        return config
+    # Start-up time: hydra, orbax and the training modules load after the signal handler.
+    from quadnav_jax.cli import apply_overrides, check_output_paths
+    from quadnav_jax.training import run_dir as run_folder
+
+    if config.overwrite:
+        raise ConfigError("resume=true and overwrite=true contradict each other: pass one of them")
+    # Every input and output checked before anything is written or compiled.
+    run_dir = resolve_run_dir(config)
+    check_output_paths(config, folders={"run_dir": run_dir})
+    refuse_seed_batch_resume(run_dir)
+    check_resumable(run_dir)
+    # The saved config is the base; the command line may only change budgets and switches.
+    saved = load_saved_config(run_dir)
+    resumed = apply_overrides(saved, overrides)
+    run_folder.check_resume_shapes(saved, resumed)
+    return resumed
+
+
 def _device_summary() -> str:
     device = jax.devices()[0]
     return f"{jax.device_count()} x {device.platform}: {getattr(device, 'device_kind', device.platform)}"
@@ -165,36 +215,20 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     # Bring up the accelerator (seconds on a GPU) while the config is composed and the rest imported.
     threading.Thread(target=jax.devices, daemon=True).start()
     # Start-up time: hydra, orbax and the training modules load while the accelerator comes up.
-    from quadnav_jax.cli import (
-        apply_overrides,
-        check_output_paths,
-        compose_run_config,
-        enable_compilation_cache,
-    )
+    from quadnav_jax.cli import check_output_paths, enable_compilation_cache, parse_command_line
     from quadnav_jax.training import run_dir as run_folder
     from quadnav_jax.training.driver import count_compile_work
 
     count_compile_work()
-    argv = list(sys.argv[1:] if argv is None else argv)
-    config = compose_run_config(argv)
+    # --help and --print-config (a resume's: the saved config) exit here, before anything is built.
+    config = parse_command_line(argv, PROG, __doc__, KEYS, resolve=resolve_resume)
     run_dir = resolve_run_dir(config)
     if config.brax.algorithm:  # algo=brax_ppo | brax_sac: brax's trainer on the same env
         # Start-up time: brax's trainers load only for a brax run.
         from quadnav_jax.apps import train_brax
 
         return train_brax.run(config)
-    # Every input and output checked before anything is written or compiled.
     check_output_paths(config, folders={"run_dir": run_dir})
-    if config.resume and config.overwrite:
-        raise ConfigError("resume=true and overwrite=true contradict each other: pass one of them")
-    if config.resume:
-        refuse_seed_batch_resume(run_dir)
-        check_resumable(run_dir)
-        # The saved config is the base; the command line may only change budgets and switches.
-        saved = load_saved_config(run_dir)
-        config = apply_overrides(saved, argv)
-        check_output_paths(config, folders={"run_dir": run_dir})
-        run_folder.check_resume_shapes(saved, config)
     check_env_model(config.env)
     # Nothing is written into the run folder before every check above has passed.
     with run_folder.RunLock(run_dir):

@@ -9,6 +9,8 @@ included, as for the project's learner). The run ends with the same final compar
 `quadnav_jax.train`: the final policy (controller 'agent') beside PID1, PID2 and the straight
 line on `final_eval_episodes` identical episodes, into RUN_DIR/final_eval.json.
 
+    python -m quadnav_jax.apps.train_brax experiment=goalA algo=brax_sac env.physics=rigid
+
 The one saved policy is the final one: brax's trainers return the parameters at the end of
 training, and this entry point keeps no best beside them (unlike `quadnav_jax.train`'s
 `checkpoints/best` and `checkpoints/final`; the trainers' own per-evaluation checkpoints, PPO's
@@ -25,7 +27,6 @@ from __future__ import annotations
 
 import csv
 import json
-import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -36,7 +37,7 @@ PROCESS_START = time.time()
 import jax
 
 from quadnav_jax.apps.brax_compat import brax_on_current_jax
-from quadnav_jax.cli import compose_run_config, enable_compilation_cache
+from quadnav_jax.cli import enable_compilation_cache, parse_command_line, run_main
 from quadnav_jax.config import ConfigError, RunConfig, replace, to_dict
 from quadnav_jax.control.base import Controller
 from quadnav_jax.controller_registry import build_controllers
@@ -44,6 +45,17 @@ from quadnav_jax.envs import QuadNavEnv, wrap_for_brax
 from quadnav_jax.evaluate import evaluate_run_config, format_table
 from quadnav_jax.runtime import configure_xla
 
+PROG = "quadnav_jax.apps.train_brax"
+KEYS = (
+    "brax",
+    "seed",
+    "run_dir",
+    "num_envs",
+    "eval_episodes",
+    "final_eval_episodes",
+    "solved_success",
+)
+"""The keys its --help lists (the task is env.*)."""
 BASELINES = ("pid1", "pid2", "straight_line")
 """The controllers the final comparison puts beside the trained policy (as quadnav_jax.train does)."""
 
@@ -200,9 +212,8 @@ def run(config: RunConfig) -> dict[str, Any]:
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Entry point: hydra-style overrides, e.g. `experiment=goalA algo=brax_sac env.physics=rigid`."""
     configure_xla()  # before the backend starts: XLA reads its flags then
-    argv = list(sys.argv[1:] if argv is None else argv)
-    return run(compose_run_config(argv))
+    return run(parse_command_line(argv, PROG, __doc__, KEYS))
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

@@ -1,4 +1,8 @@
-"""`python -m quadnav_jax.report report.runs=DIR key=value ...`: write the tables and figures."""
+"""`python -m quadnav_jax.report report.runs=DIR key=value ...`: write the tables and figures.
+
+python -m quadnav_jax.report report.runs=runs report.out=results/report
+python -m quadnav_jax.report report.runs=runs report.results_md=RESULTS.md
+"""
 
 from __future__ import annotations
 
@@ -8,17 +12,21 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from quadnav_jax.cli import check_output_paths, compose_run_config, run_main
+from quadnav_jax.cli import check_output_paths, parse_command_line, run_main
 from quadnav_jax.config import ConfigError
 from quadnav_jax.report.results import TABLE_FILE, build_report
 from quadnav_jax.runtime import configure_xla
+
+PROG = "quadnav_jax.report"
+KEYS = ("report",)
+"""The keys its --help lists."""
 
 
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Compose the config from `argv` (hydra overrides), build the report, print what it wrote."""
     configure_xla()  # before the backend starts: XLA reads its flags then
     argv = list(sys.argv[1:] if argv is None else argv)
-    config = compose_run_config(argv)
+    config = parse_command_line(argv, PROG, __doc__, KEYS)
     options = config.report
     if not options.runs:
         raise ConfigError(

@@ -1,4 +1,11 @@
-"""`python -m quadnav_jax.video key=value ...`: film episode `video.episode` of each controller."""
+"""`python -m quadnav_jax.video key=value ...`: film episode `video.episode` of each controller.
+
+    python -m quadnav_jax.video experiment=goalA controllers=[pid1,pid2] out=runs/video-goalA
+    python -m quadnav_jax.video experiment=goalA controllers=[agent] agent_run=RUN_DIR video.episode=3
+
+Episode `video.episode` of the `final_eval_episodes` episodes seeded by `eval_seed`: the one the
+evaluation flies under that index, so a video shows a row of its table.
+"""
 
 from __future__ import annotations
 
@@ -14,15 +21,19 @@ from quadnav_jax.video.gl import NoGLBackendError, prepare_gl
 from quadnav_jax.video.job import video_job
 from quadnav_jax.video.recording import record_episode
 
+PROG = "quadnav_jax.video"
+KEYS = ("video", "controllers", "agent_run", "final_eval_episodes", "eval_seed", "out")
+"""The keys its --help lists."""
+
 
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Compose the config from `argv`, fly each controller's episode, write one video each."""
     configure_xla()  # before the backend starts: XLA reads its flags then
     argv = list(sys.argv[1:] if argv is None else argv)
     # The config is composed before mujoco is imported: cli and config import neither.
-    from quadnav_jax.cli import check_output_paths, compose_run_config
+    from quadnav_jax.cli import check_output_paths, parse_command_line
 
-    config = compose_run_config(argv)
+    config = parse_command_line(argv, PROG, __doc__, KEYS)
     options = config.video
     out_dir = Path(config.out) if config.out else Path("runs") / f"video-{config.name}"
     check_output_paths(config, folders={"out": out_dir})
