@@ -1,8 +1,9 @@
 """What each program of a training run costs to compile, and how big it is.
 
-For each configuration (train overrides), builds the programs `training/driver.py` compiles
-before and during its first iterations (init, the block of iterations with its finiteness check,
-the periodic evaluation), each with the options the driver gives it, and prints per program:
+For each configuration (train overrides), builds the programs the one-seed driver compiles
+(`training/programs.py`) before and during its first iterations (init, the block of iterations
+with its finiteness check, the periodic evaluation), each with the options the driver gives it,
+and prints per program:
 the CPU seconds of its lowering and of XLA's compile (each of `--repeats` compiles after
 `jax.clear_caches()`, with the persistent cache off, so every one is cold; CPU seconds of this
 process, which other processes' load changes less than wall time), its StableHLO size (ops,
@@ -33,8 +34,8 @@ from benchmarks.benchlib import system_header
 from quadnav_jax.agents import Hyperparams
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.runtime import fast_compile_options, unroll_threefry_on_cpu
-from quadnav_jax.training.driver import with_finiteness_check
 from quadnav_jax.training.loop import make_train_fns, split_seed_key
+from quadnav_jax.training.programs import with_finiteness_check
 
 
 def cpu_seconds() -> float:

@@ -3,7 +3,7 @@
 Training is quadnav_jax.training.driver: the jitted blocks of quadnav_jax.training.loop (a block
 of iterations, then the evaluation of the frozen policy on `eval_episodes` episodes, the best
 kept, as in section 3.4; evaluations every `eval_every_episodes` episodes of the experiment's
-expected length), logs and checkpoints. At the end the best actor is evaluated on
+expected length), logs and checkpoints; several seeds at once are training.seeds. At the end the best actor is evaluated on
 `final_eval_episodes` episodes beside PID1, PID2 and the straight-line reference, on identical
 episodes, into RUN_DIR/final_eval.json. `num_seeds > 1` trains the seeds at once with jax.vmap.
 
@@ -217,7 +217,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     # Start-up time: hydra, orbax and the training modules load while the accelerator comes up.
     from quadnav_jax.cli import check_output_paths, enable_compilation_cache, parse_command_line
     from quadnav_jax.training import run_dir as run_folder
-    from quadnav_jax.training.driver import count_compile_work
+    from quadnav_jax.training.programs import count_compile_work
 
     count_compile_work()
     # --help and --print-config (a resume's: the saved config) exit here, before anything is built.
@@ -243,7 +243,8 @@ def _train(config: RunConfig, run_dir: Path) -> dict[str, Any]:
     """Train, compare with the baselines, write summary.json and the curve (under the lock)."""
     # Start-up time: the training modules load after the accelerator was asked to come up.
     from quadnav_jax.training import checkpoint
-    from quadnav_jax.training.driver import train_seeds, train_single
+    from quadnav_jax.training.driver import train_single
+    from quadnav_jax.training.seeds import train_seeds
 
     print(
         f"quadnav_jax.train: {config.name}, {config.agent.algo}, physics={config.env.physics}, "

@@ -12,8 +12,8 @@ import numpy as np
 from quadnav_jax.agents import Hyperparams
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.runtime import FAST_COMPILE_CPU_OPTIONS, fast_compile_options, threefry_unrolled
-from quadnav_jax.training.driver import with_finiteness_check
 from quadnav_jax.training.loop import make_train_fns, split_seed_key
+from quadnav_jax.training.programs import with_finiteness_check
 
 
 def _leaves_equal(a, b) -> bool:

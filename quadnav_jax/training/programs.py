@@ -1,0 +1,143 @@
+"""The programs of a one-seed training run (`driver.train_single`): init, the checked block of
+iterations and the periodic evaluation, compiled on threads ahead of their first use, and the
+seconds JAX spends compiling, counted from its monitoring events."""
+
+from __future__ import annotations
+
+import concurrent.futures
+import os
+from collections.abc import Callable
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from quadnav_jax.agents import Hyperparams
+from quadnav_jax.config import RunConfig
+from quadnav_jax.runtime import fast_compile_options
+from quadnav_jax.training import checkpoint, guard
+from quadnav_jax.training.loop import TrainFns
+from quadnav_jax.training.sharding import shard_for_devices
+
+# Seconds JAX spends turning the Python functions into executables, from its jax.monitoring
+# events, summed over threads (compiles overlap, so the sum can exceed the wall time they took).
+COMPILE_EVENTS = {
+    "/jax/core/compile/jaxpr_trace_duration": "tracing_s",
+    "/jax/core/compile/jaxpr_to_mlir_module_duration": "lowering_s",
+    "/jax/core/compile/backend_compile_duration": "xla_compile_s",
+    "/jax/compilation_cache/cache_retrieval_time_sec": "cache_load_s",
+}
+compile_work = dict.fromkeys(COMPILE_EVENTS.values(), 0.0)
+
+
+def _count_compile_work(event: str, duration: float, **_: Any) -> None:
+    """jax.monitoring listener: add a compile event's seconds to its part of `compile_work`."""
+    if event in COMPILE_EVENTS:
+        compile_work[COMPILE_EVENTS[event]] += duration
+
+
+_listening = False
+
+
+def count_compile_work() -> None:
+    """Start summing JAX's compile events into `compile_work` (once per process; called by the
+    entry point and by `train_single`, never on import)."""
+    global _listening
+    if not _listening:
+        jax.monitoring.register_event_duration_secs_listener(_count_compile_work)
+        _listening = True
+
+
+def with_finiteness_check(run_iterations: Callable) -> Callable:
+    """`run_iterations(carry, n) -> (carry, totals)` as `checked_block(carry, n) -> (carry,
+    (totals, finite))`, `finite` saying whether the learner's parameters it leaves are finite
+    (guard.finite_parameters): one program, so the NaN guard has no compile of its own."""
+
+    def checked_block(carry: Any, count: Any) -> tuple[Any, tuple[dict, dict]]:
+        carry, totals = run_iterations(carry, count)
+        return carry, (totals, guard.finite_parameters(carry.learner))
+
+    return checked_block
+
+
+class RunPrograms:
+    """A one-seed run's jitted programs, their compiles started on threads at construction:
+    init (not compiled on resume), the checked block of iterations (on the run's devices, with
+    `place` putting a carry there) and the periodic evaluation of the frozen policy."""
+
+    def __init__(
+        self,
+        config: RunConfig,
+        fns: TrainFns,
+        key: jax.Array,
+        eval_key: jax.Array,
+        hparams: Hyperparams,
+    ) -> None:
+        self.init = jax.jit(fns.init)
+        self.carry_spec = jax.eval_shape(self.init, key, hparams)
+        self.place, self.block = shard_for_devices(
+            self.carry_spec, with_finiteness_check(fns.run_iterations), config.num_envs
+        )
+        self.evaluate = jax.jit(fns.evaluate)
+        count_spec = jax.ShapeDtypeStruct((), jnp.int32)
+        # Compile init, the block and the evaluation on parallel threads (XLA compiles outside
+        # the GIL): start-up then costs about the longest compile, not the sum. With few cores
+        # the compiles slow each other down, so at most one thread per two cores; they are
+        # queued in the order they are needed, so with one thread the evaluation compiles while
+        # the first blocks train (it is needed only at the first evaluation). Each call first
+        # awaits its compile. The block's AOT compile fills jit's cache. With rigid physics on
+        # one device, init (run once) compiles with runtime.fast_compile_options (none once the
+        # entry point unrolled the Threefry hash; bit-identical results, tested for rigid
+        # physics only), and init and the evaluation run through their executables. The
+        # evaluation keeps XLA's default options: with the fast ones a trained actor's returns
+        # differ in their last bit. Elsewhere the AOT compiles fill jit's cache and the jitted
+        # calls reuse them.
+        cores = (
+            len(os.sched_getaffinity(0))
+            if hasattr(os, "sched_getaffinity")
+            else os.cpu_count() or 1
+        )
+        compiling = concurrent.futures.ThreadPoolExecutor(min(3, max(1, cores // 2)))
+        self.single_device = jax.device_count() == 1
+        fast = self.single_device and config.env.physics == "rigid"
+        quick = (fast_compile_options(jax.default_backend()) or None) if fast else None
+        # Tracing and lowering are Python (under the GIL): one thread runs them in order ahead
+        # of the compiles, so the block is traced while XLA compiles init.
+        tracing = concurrent.futures.ThreadPoolExecutor(1)
+        lowered = {}
+        if not config.resume:
+            lowered["init"] = tracing.submit(self.init.lower, key, hparams)
+        lowered["block"] = tracing.submit(self.block.lower, self.carry_spec, count_spec)
+        lowered["evaluate"] = tracing.submit(
+            self.evaluate.lower, self.carry_spec.learner.actor_params, eval_key
+        )
+        tracing.shutdown(wait=False)
+        options = {"init": quick}
+        self._compiled = {
+            name: compiling.submit(
+                lambda name=name: lowered[name].result().compile(options.get(name))
+            )
+            for name in lowered
+        }
+        compiling.submit(checkpoint.orbax_checkpoint)  # imported before the first save needs it
+        compiling.shutdown(wait=False)
+
+    def _call(self, name: str, jitted: Any, *args: Any) -> Any:
+        """Program `name` on `args`: its compile awaited (normally long done), not redone."""
+        executable = self._compiled[name].result()
+        return executable(*args) if self.single_device else jitted(*args)
+
+    def initial_carry(self, key: jax.Array, hparams: Hyperparams) -> Any:
+        """A fresh run's training carry."""
+        return self._call("init", self.init, key, hparams)
+
+    def run_block(self, carry: Any, count: int) -> tuple[Any, Any]:
+        """`count` iterations from `carry`: (carry, (summed metrics, parameters finite))."""
+        self._compiled["block"].result()
+        return self.block(carry, np.int32(count))
+
+    def evaluate_policy(self, actor_params: Any, eval_key: jax.Array) -> dict[str, float]:
+        """The frozen policy on the periodic evaluation episodes."""
+        summary = self._call("evaluate", self.evaluate, actor_params, eval_key)
+        return {k: float(v) for k, v in jax.device_get(summary).items()}
