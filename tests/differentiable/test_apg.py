@@ -12,7 +12,7 @@ import numpy as np
 from quadnav_jax.agents.policy import make_policy_controller
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.differentiable import apg
-from quadnav_jax.differentiable.apg import evaluate_cost, init_actor, train_apg
+from quadnav_jax.differentiable.apg_learner import evaluate_cost, init_actor, train_apg
 from quadnav_jax.differentiable.flight import flight_env
 from quadnav_jax.training.checkpoint import load_policy, load_run_config, save_best, save_run_config
 
