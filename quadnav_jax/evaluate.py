@@ -6,7 +6,8 @@
 
 Runs `final_eval_episodes` episodes of every controller (same reset keys, so same initial states,
 goals and vehicle noise), prints a table and writes DIR/eval.json (summary per controller plus
-metadata), DIR/trajectories.npz (`<controller>/<field>` arrays) and the PNG figures of plots.py.
+metadata), DIR/trajectories.npz (`<controller>/<field>` arrays) and the PNG figures of
+quadnav_jax.plots.
 An empty `out` means runs/eval-<experiment name>. `agent` flies the run's best actor (its best
 periodic evaluation), `agent_final` its actor at the end of training.
 """
