@@ -26,6 +26,7 @@ from quadnav_jax.envs.energy import RotorPowerBattery
 from quadnav_jax.envs.observation import make_observation, with_goal
 from quadnav_jax.envs.reward import navigation_reward_terms
 from quadnav_jax.envs.step_outputs import STEP_METRICS
+from quadnav_jax.envs.substeps import SubstepFlight, fly_substeps
 from quadnav_jax.envs.terminations import (
     BATTERY_EMPTY,
     CRASH,
@@ -41,7 +42,7 @@ from quadnav_jax.physics import make_physics, quadrotor_spec
 from quadnav_jax.physics.aerodynamics import aero_params
 from quadnav_jax.physics.base import VehicleParams
 from quadnav_jax.physics.model import check_env_model
-from quadnav_jax.physics.rotations import cos_tilt, euler_to_quat
+from quadnav_jax.physics.rotations import euler_to_quat
 
 # A foot below rest height + this margin counts as touching the ground.
 GROUND_CONTACT_MARGIN = 0.03
@@ -381,50 +382,18 @@ class QuadNavEnv(Env):
         """`obs` rewritten for another goal (HER relabelling; envs/observation.py)."""
         return with_goal(self.config, obs, goal)
 
-    def _fly(self, quad: QuadState, command: jnp.ndarray):
-        """Run the controller and physics for the substeps of one control step."""
-        vehicle = quad.vehicle
-
-        energy = self.energy
-        soc = None if energy is None else energy.soc(quad.battery)
-
-        def substep(carry, _):
-            physics, integral, abs_velocity_sum, min_height, min_cos_tilt, *drawn = carry
-            kinematics = self.physics.kinematics(physics)
-            thrusts, integral = self.controller(kinematics, command, integral)
-            if energy is not None:  # rotor_power: this substep's electrical energy
-                drawn = [energy.substep(drawn[0], soc, thrusts * vehicle.thrust_scale, kinematics)]
-            physics = self.physics.step(physics, thrusts * vehicle.thrust_scale, vehicle)
-            kinematics = self.physics.kinematics(physics)
-            carry = (
-                physics,
-                integral,
-                abs_velocity_sum + jnp.abs(kinematics.velocity),
-                jnp.minimum(min_height, kinematics.position[2]),
-                jnp.minimum(min_cos_tilt, cos_tilt(kinematics.quat)),
-                *drawn,
-            )
-            return carry, None
-
-        init = (
+    def _fly(self, quad: QuadState, command: jnp.ndarray) -> SubstepFlight:
+        """Run the controller and physics for the substeps of one control step (envs/substeps.py)."""
+        return fly_substeps(
+            self.physics,
+            self.controller,
+            self.energy,
+            self.substeps,
             quad.physics,
             quad.controller_integral,
-            jnp.zeros(3),
-            jnp.asarray(jnp.inf),
-            jnp.ones(()),
-        ) + (() if energy is None else (energy.init_step(),))
-        (physics, integral, abs_velocity_sum, min_height, min_cos_tilt, *drawn), _ = jax.lax.scan(
-            substep, init, None, length=self.substeps
-        )
-        # The largest tilt of the substeps; arccos is decreasing, so it is taken once, after the loop.
-        max_tilt = jnp.arccos(jnp.clip(min_cos_tilt, -1.0, 1.0))
-        return (
-            physics,
-            integral,
-            abs_velocity_sum / self.substeps,
-            min_height,
-            max_tilt,
-            drawn[0] if drawn else None,
+            quad.vehicle,
+            quad.battery,
+            command,
         )
 
     def _step_info(
