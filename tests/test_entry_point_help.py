@@ -13,9 +13,11 @@ import yaml
 
 from quadnav_jax import evaluate
 from quadnav_jax.apps import train_brax
-from quadnav_jax.config import ConfigError
+from quadnav_jax.cli import compose_run_config
+from quadnav_jax.config import ConfigError, replace, to_dict
 from quadnav_jax.differentiable import apg, gradient_health, lower_bound, tune_pid
 from quadnav_jax.report import __main__ as report_main
+from quadnav_jax.training import checkpoint
 from quadnav_jax.video import __main__ as video_main
 
 REPO = Path(__file__).resolve().parents[1]
@@ -76,6 +78,7 @@ def test_an_unknown_option_is_an_error(prog):
 
 
 def _train(*args: str) -> subprocess.CompletedProcess:
+    """`python -m quadnav_jax.train *args` in a process of its own."""
     return subprocess.run(
         [sys.executable, "-m", "quadnav_jax.train", *args],
         capture_output=True,
@@ -97,3 +100,27 @@ def test_train_help_as_a_process():
         "error: unknown option(s) ['--goal']: quadnav_jax.train takes key=value overrides "
         "(e.g. experiment=goalA seed=1), --print-config and --help"
     ]
+
+
+def test_train_print_config_of_a_resume_is_the_saved_config(tmp_path):
+    """--print-config with resume=true prints the run's saved config with the command line's
+    budgets, and writes nothing (the run folder: a saved config and loop state, as training
+    leaves them)."""
+    saved = compose_run_config(["experiment=goalA", "env.physics=rigid", "seed=4"])
+    checkpoint.save_run_config(tmp_path, saved)
+    checkpoint.write_json(tmp_path / checkpoint.LOOP_STATE_FILE, {"iteration": 3})
+    before = sorted(p.name for p in tmp_path.iterdir())
+    done = _train(
+        "--print-config",
+        "resume=true",
+        f"run_dir={tmp_path}",
+        "total_env_steps=4096",
+        "experiment=goalB",
+    )
+    assert done.returncode == 0, done.stderr
+    assert "ignored on resume" in done.stdout
+    printed = yaml.safe_load(done.stdout.split("\n", 1)[1])  # after the note's line
+    expected = to_dict(replace(saved, resume=True, run_dir=str(tmp_path), total_env_steps=4096))
+    assert printed == expected
+    assert printed["name"] == "goalA" and printed["env"]["physics"] == "rigid"
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
