@@ -18,13 +18,13 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from quadnav_jax.config import OBS_BATTERY, OBS_POSITION, EnvConfig
+from quadnav_jax.config import EnvConfig
 from quadnav_jax.control.velocity_controller import VelocityController
 from quadnav_jax.envs.base import Env, State
 from quadnav_jax.envs.battery import battery_drain
 from quadnav_jax.envs.energy import RotorPowerBattery
+from quadnav_jax.envs.episode_reward import outside_arena, relabelled_reward, step_reward_terms
 from quadnav_jax.envs.observation import make_observation, with_goal
-from quadnav_jax.envs.reward import navigation_reward_terms
 from quadnav_jax.envs.step_outputs import STEP_METRICS
 from quadnav_jax.envs.substeps import SubstepFlight, fly_substeps
 from quadnav_jax.envs.terminations import (
@@ -227,7 +227,7 @@ class QuadNavEnv(Env):
         ground_crash = quad.taken_off & (min_height < self._start_height + GROUND_CONTACT_MARGIN)
         unstable = max_tilt > cfg.tilt_limit
         battery_empty = empty & cfg.battery_terminal
-        out_of_bounds = self._outside_arena(position, quad.taken_off)
+        out_of_bounds = outside_arena(cfg, position, quad.taken_off)
         steps = quad.steps + 1
         previous_distance = quad.distance
         time_limit = steps >= cfg.max_episode_steps
@@ -294,32 +294,8 @@ class QuadNavEnv(Env):
         drain: jnp.ndarray,
         termination: jnp.ndarray,
     ) -> dict[str, jnp.ndarray]:
-        """Eq. 4's terms (REWARD_TERMS) of a step that ended for `termination` (RUNNING: it goes
-        on), in the `env.reward` variant: the one reward of `step` and of HER relabelling."""
-        cfg = self.config
-        terms = navigation_reward_terms(
-            previous_distance,
-            distance,
-            drain,
-            termination == SUCCESS,
-            is_crash(termination),
-            termination == OUT_OF_BOUNDS,
-            progress_weight=cfg.progress_weight,
-            battery_divisor=cfg.battery_reward_divisor,
-            battery_in_reward=cfg.battery_in_reward,
-            goal_reward=cfg.goal_reward,
-            crash_penalty=cfg.crash_penalty,
-            out_of_bounds_penalty=cfg.out_of_bounds_penalty,
-            shaped=cfg.reward == "shaped",
-        )
-        # An invalid action earns the crash penalty alone.
-        invalid = termination == INVALID_ACTION
-        return {
-            name: jnp.where(
-                invalid, -cfg.crash_penalty if name == "reward_penalty" else 0.0, term
-            ).astype(jnp.float32)
-            for name, term in terms.items()
-        }
+        """Eq. 4's terms of a step that ended for `termination` (envs/episode_reward.py)."""
+        return step_reward_terms(self.config, previous_distance, distance, drain, termination)
 
     def goal_conditioned_reward(
         self,
@@ -329,47 +305,10 @@ class QuadNavEnv(Env):
         goal: jnp.ndarray,
         termination: jnp.ndarray,
     ) -> tuple[jnp.ndarray, jnp.ndarray]:
-        """(reward, terminal) of a stored step obs -> next_obs that ended for `termination`
-        (under its own goal), recomputed for another `goal` (HER relabelling): eq. 4 by
-        `reward_terms`, the battery term from the drop of the observed battery."""
+        """(reward, terminal) of a stored step recomputed for another `goal` (HER relabelling;
+        envs/episode_reward.py)."""
         del action
-        cfg = self.config
-        position = next_obs[OBS_POSITION]
-        previous = jnp.linalg.norm(goal - obs[OBS_POSITION])
-        distance = jnp.linalg.norm(goal - position)
-        drain = obs[OBS_BATTERY] - next_obs[OBS_BATTERY] if cfg.observe_battery else jnp.zeros(())
-        # The ending under the new goal, in `step`'s priority order: a crash, instability, empty
-        # battery or invalid action stays what it was (it outranks success); otherwise reaching
-        # the new goal is a success; a success for the old goal hid leaving the arena (recomputed
-        # here; a vehicle that met a goal has taken off) and the time limit (RUNNING: both
-        # bootstrap).
-        termination = jnp.where(
-            is_crash(termination),
-            termination,
-            jnp.where(
-                distance < cfg.goal_radius,
-                SUCCESS,
-                jnp.where(
-                    termination == SUCCESS,
-                    jnp.where(self._outside_arena(position, True), OUT_OF_BOUNDS, RUNNING),
-                    termination,
-                ),
-            ),
-        )
-        reward = sum(self.reward_terms(previous, distance, drain, termination).values())
-        terminal = (termination != RUNNING) & (termination != TIME_LIMIT)
-        return reward, terminal.astype(jnp.float32)
-
-    def _outside_arena(self, position: jnp.ndarray, taken_off: jnp.ndarray) -> jnp.ndarray:
-        """Past the arena's bounds (section 3.5); the floor bound counts once taken off."""
-        cfg = self.config
-        w = cfg.arena_half_width
-        return (
-            (jnp.abs(position[0]) > w)
-            | (jnp.abs(position[1]) > w)
-            | (position[2] > cfg.arena_z_max)
-            | (taken_off & (position[2] < cfg.arena_z_min))
-        )
+        return relabelled_reward(self.config, obs, next_obs, goal, termination)
 
     # --- pieces -------------------------------------------------------------------------------
     def observation(self, quad: QuadState) -> jnp.ndarray:
