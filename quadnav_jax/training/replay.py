@@ -65,8 +65,7 @@ def as_batch(transitions: StoredTransition) -> Batch:
 
 def her_window_steps(env: EnvConfig) -> int:
     """Steps of HER's "future" window: the longest episode, so that every window reaches the end
-    of its episode (a 32-step window, 8 s at 1 m/s per axis, drew goals at most ~11 m away, and
-    goal A is 14.5 m from the start: BENCHMARKS.md, "Findings")."""
+    of its episode (a 32-step window, 8 s, never drew goal A's 14.5 m for a start: BENCHMARKS.md)."""
     return env.max_episode_steps
 
 
