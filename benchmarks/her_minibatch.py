@@ -10,11 +10,10 @@ of `--block` transitions samples `--batches` minibatches the way the learner doe
   relabel    fraction of minibatch rows whose goal was relabelled, and of those the fraction that
              are successes (the relabelled goal within the goal radius of the row's next position:
              reward with the goal bonus, terminal)
-  window     mean last index of the "future" window (the row's episode end, or the newest stored
-             step while its episode runs), the fraction of windows longer than 32 steps (what
-             a 32-step cap on the window would have cut)
+  window     mean last index of the "future" window (the segment's first episode end, else its
+             last step) and the fraction of segments with an episode end inside
   goal dist  distance from the row's position to its relabelled goal (median, 90th pct, max): how
-             far the goals HER teaches are (goal A is 14.5 m from the start)
+             far the goals HER teaches are
   closest    the closest any stored step came to its own episode's goal (m)
 
     python -m benchmarks.her_minibatch --runs "experiment=goalA_sparse env.physics=rigid"
@@ -37,42 +36,34 @@ from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import OBS_GOAL, OBS_POSITION, RunConfig
 from quadnav_jax.envs.terminations import CRASH_REASONS, OUT_OF_BOUNDS, SUCCESS, TIME_LIMIT
 from quadnav_jax.runtime import configure_xla
-from quadnav_jax.training.loop import make_train_fns, split_seed_key
-from quadnav_jax.training.replay import her_minibatch, her_window_steps, sample_her_window
-
-# The window HER had before it reached the episode's end: 32 steps (8 s at the 0.25 s period).
-OLD_WINDOW_STEPS = 32
+from quadnav_jax.training.loop import HER_SEGMENT_LENGTH, make_train_fns, split_seed_key
+from quadnav_jax.training.replay import her_minibatch, make_replay_buffer
 
 
-def minibatch_figures(config: RunConfig, fns, window, key: jax.Array) -> dict:
-    """Relabelling statistics of the learner's minibatch built from `sample_her_window`'s
-    (rows, achieved, window_end)."""
-    rows, achieved, window_end = window
+def minibatch_figures(config: RunConfig, fns, segments, key: jax.Array) -> dict:
+    """Relabelling statistics of the learner's minibatch built from sampled `segments` [B, T]."""
     batch = jax.device_get(
         her_minibatch(
-            rows,
-            achieved,
-            window_end,
+            segments,
             key,
             config.her_relabel_prob,
             fns.env.goal_conditioned_reward,
             fns.env.with_goal,
         )
     )
-    rows, window_end = jax.device_get((rows, window_end))
-    stored_goal = rows.obs[:, OBS_GOAL]
+    segments = jax.device_get(segments)
+    stored_goal = segments.obs[:, 0, OBS_GOAL]
     relabelled = ~np.all(batch.obs[:, OBS_GOAL] == stored_goal, axis=1)
     goal = batch.obs[relabelled, OBS_GOAL]
     reached = np.linalg.norm(goal - batch.next_obs[relabelled, OBS_POSITION], axis=1)
     distance = np.linalg.norm(goal - batch.obs[relabelled, OBS_POSITION], axis=1)
     success = reached < config.env.goal_radius
     assert np.all(batch.terminal[relabelled][success] == 1.0), "a relabelled success is terminal"
-    last = np.asarray(last_in_episode(jnp.asarray(window_end)))
     return dict(
         relabelled=float(relabelled.mean()),
         relabelled_success=float(success.mean()) if success.size else 0.0,
-        window_last=float(np.mean(last)),
-        windows_over_old_cap=float(np.mean(last >= OLD_WINDOW_STEPS)),
+        window_last=float(np.mean(np.asarray(last_in_episode(jnp.asarray(segments.episode_end))))),
+        segments_with_end=float(np.mean(segments.episode_end.sum(axis=1) > 0)),
         goal_distance=np.percentile(distance, [50, 90, 100]).tolist() if distance.size else [],
     )
 
@@ -98,15 +89,18 @@ def diagnose(overrides: list[str], block: int, total: int, batches: int) -> list
     if config.her_relabel_prob <= 0:
         raise SystemExit("her_minibatch needs her_relabel_prob > 0")
     fns = make_train_fns(config)
+    # The learner's own buffer layout: its sample gives the segments sample_batch relabels.
+    buffer = make_replay_buffer(
+        config.num_envs,
+        config.buffer_size,
+        config.batch_size,
+        HER_SEGMENT_LENGTH,
+        max(config.learning_starts, config.batch_size),
+    )
     init_key, eval_key = split_seed_key(jax.random.PRNGKey(config.seed))
     carry = jax.jit(fns.init)(init_key)
     run, evaluate = jax.jit(fns.run_iterations), jax.jit(fns.evaluate)
-    # The learner's own draw (training/loop.py's sample_batch): a window of the longest episode.
-    sample = jax.jit(
-        lambda state, key: sample_her_window(
-            state, key, config.batch_size, her_window_steps(config.env)
-        )
-    )
+    sample = jax.jit(lambda state, key: buffer.sample(state, key).experience)
     per_block = max(1, block // fns.transitions_per_iteration)
     rows, started, key = [], time.time(), jax.random.PRNGKey(config.seed + 1)
     for _ in range(max(1, total // (per_block * fns.transitions_per_iteration))):

@@ -1,13 +1,12 @@
 """Hindsight Experience Replay, "future" strategy (Andrychowicz et al. 2017; paper section 4.4).
 
-Input: for each minibatch row, the transition learned from and the positions its env reached
-after each of the steps that follow it in the replay's time axis, `achieved[b, t]` =
-next_obs[b, t, 0:3] (t = 0: the row's own step), with flags `episode_end[b, t]` that mark where
-that run of steps stops (training/replay.py, `sample_her_window`: an episode end, or the newest
-stored step while the episode runs; its window spans the longest episode).
+Input: for each minibatch row, the transition learned from (step 0 of a sampled segment of one
+env's consecutive steps, flashbax trajectory-buffer style) and the segment's positions reached
+after each step, `achieved[b, t]` = next_obs[b, t, 0:3], with its episode-end flags.
 
-Window. The "future" of row b is steps 0 .. last[b], where last[b] is the first flagged step, or
-the window's last step if none is (`last_in_episode`). A goal never leaks across episodes.
+Window. The "future" of row b is the part of its segment in the same episode as step 0: steps
+0 .. last[b], where last[b] is the first step whose episode ended (terminal or truncated), or the
+segment's last step if none did (`last_in_episode`). A goal never leaks across episodes.
 
 Relabelling. With probability relabel_prob, draw t' uniformly from [0, last[b]] and take the
 achieved goal achieved[b, t'] (the baselines "future" convention, so t' = 0, "the goal I just
@@ -17,7 +16,7 @@ recomputed by `reward_fn` for the new goal from the stored step and how it ended
 env's termination code: a crash stays a crash under any goal, since in the env it outranks
 reaching the goal); a row not relabelled keeps its stored reward and terminal exactly, so
 relabel_prob = 0 is the identity. Only the rows learned from are relabelled: B reward
-evaluations per minibatch, not B x window length.
+evaluations per minibatch, not B x segment length.
 """
 
 from __future__ import annotations
@@ -42,7 +41,7 @@ GoalWriter = Callable[[jax.Array, jax.Array], jax.Array]
 
 
 def last_in_episode(episode_end: jax.Array) -> jax.Array:
-    """[B] index of the first flagged step of each window [B, T] (T - 1 if none)."""
+    """[B] index of the first step of each segment [B, T] whose episode ended (T - 1 if none)."""
     ended = episode_end > 0
     return jnp.where(jnp.any(ended, axis=1), jnp.argmax(ended, axis=1), episode_end.shape[1] - 1)
 
@@ -58,7 +57,7 @@ def her_relabel_future(
     with_goal: GoalWriter,
 ) -> Batch:
     """HER "future" relabelling of the rows `transition` [B] (which ended as `ending` [B]) with
-    goals from their windows' `achieved` positions [B, T, 3] inside the episode window given by
+    goals from their segments' `achieved` positions [B, T, 3] inside the episode window given by
     `episode_end` [B, T]; `with_goal` writes a goal into observations (`QuadNavEnv.with_goal`)."""
     batch_size = transition.reward.shape[0]
     relabel_key, future_key = jax.random.split(key)

@@ -30,10 +30,14 @@ from quadnav_jax.training.replay import (
     StoredTransition,
     as_batch,
     her_minibatch,
-    her_window_steps,
     make_replay_buffer,
-    sample_her_window,
 )
+
+# HER samples, for every minibatch row, this many consecutive steps of one env: step 0 is the
+# transition learned from, its "future" goal comes from the steps after it (up to 8 s ahead at the
+# 0.25 s control period; a goal-A flight is ~40 steps). One row per segment keeps the minibatch
+# as decorrelated as plain sampling: with all rows of a few segments, HER hurt (BENCHMARKS.md).
+HER_SEGMENT_LENGTH = 32
 
 
 @struct.dataclass
@@ -74,10 +78,12 @@ def make_train_fns(config: RunConfig) -> TrainFns:
     obs_scale = env.observation_scale()
     num_envs, steps = config.num_envs, config.env_steps_per_iteration
     her = config.her_relabel_prob > 0
+    segment = HER_SEGMENT_LENGTH if her else 1
     buffer = make_replay_buffer(
         num_envs,
         config.buffer_size,
         config.batch_size,
+        segment,
         max(config.learning_starts, config.batch_size),
     )
     agent_controller = make_policy_controller(None, config.env, env)
@@ -164,21 +170,17 @@ def make_train_fns(config: RunConfig) -> TrainFns:
     def sample_batch(buffer_state, key: jax.Array) -> Batch:
         """A replay minibatch (HER-relabelled if enabled), observations scaled as when acting."""
         sample_key, her_key = jax.random.split(key)
+        segments: StoredTransition = buffer.sample(buffer_state, sample_key).experience
         if her:
-            rows, achieved, window_end = sample_her_window(
-                buffer_state, sample_key, config.batch_size, her_window_steps(config.env)
-            )
             batch = her_minibatch(
-                rows,
-                achieved,
-                window_end,
+                segments,
                 her_key,
                 config.her_relabel_prob,
                 env.goal_conditioned_reward,
                 env.with_goal,
             )
         else:
-            batch = as_batch(buffer.sample(buffer_state, sample_key).experience)
+            batch = as_batch(segments)
         # The buffer holds raw eq. 1 observations; the networks see them divided by the scale.
         return batch._replace(obs=batch.obs / obs_scale, next_obs=batch.next_obs / obs_scale)
 

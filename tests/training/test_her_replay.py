@@ -14,7 +14,7 @@ import pytest
 
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import OBS_GOAL
-from quadnav_jax.training.loop import make_train_fns
+from quadnav_jax.training.loop import HER_SEGMENT_LENGTH, make_train_fns
 
 # The env's ending codes, written out (quadnav_jax/envs/terminations.py is what is tested).
 RUNNING, SUCCESS, CRASH, UNSTABLE, BATTERY_EMPTY, OUT_OF_BOUNDS, TIME_LIMIT, INVALID = range(8)
@@ -113,8 +113,7 @@ def test_own_goal_gives_back_the_env_reward_and_terminal(filled):
 def test_relabelled_rows_match_numpy_eq4_inside_their_episode(filled):
     """Every minibatch row: its goal is in the observation's goal slice (obs and next_obs alike),
     either the stored goal with the stored reward and terminal, or a position its own env reached
-    at or after that step and before its episode ended (or the newest stored step), with reward
-    and terminal recomputed."""
+    at or after that step and before its episode ended, with reward and terminal recomputed."""
     config, fns, buffer = filled
     stored = jax.device_get(buffer.experience)
     steps = int(buffer.current_index)
@@ -125,6 +124,8 @@ def test_relabelled_rows_match_numpy_eq4_inside_their_episode(filled):
     kinds = set()
     for row in range(config.batch_size):
         env_index, t = stored_row(stored, steps, obs[row], batch.action[row])
+        # The learner's row comes from a full segment: its window never runs past the buffer.
+        assert t + HER_SEGMENT_LENGTH <= steps
         np.testing.assert_allclose(obs[row, 6], stored.obs[env_index, t, 6], rtol=1e-6)
         np.testing.assert_allclose(next_obs[row, 0:3], stored.next_obs[env_index, t, 0:3], 1e-5)
         goal = obs[row, 3:6]
@@ -134,8 +135,8 @@ def test_relabelled_rows_match_numpy_eq4_inside_their_episode(filled):
             assert batch.terminal[row] == stored.terminal[env_index, t]
             continue
         relabelled += 1
-        window = []  # the rest of the episode, up to the newest stored step while it runs
-        for t_future in range(t, steps):
+        window = []
+        for t_future in range(t, t + HER_SEGMENT_LENGTH):
             window.append(stored.next_obs[env_index, t_future, :3])
             if stored.episode_end[env_index, t_future]:
                 break
