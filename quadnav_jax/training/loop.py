@@ -37,6 +37,8 @@ from quadnav_jax.training.replay import (
 # transition learned from, its "future" goal comes from the steps after it (up to 8 s ahead at the
 # 0.25 s control period; a goal-A flight is ~40 steps). One row per segment keeps the minibatch
 # as decorrelated as plain sampling: with all rows of a few segments, HER hurt (BENCHMARKS.md).
+# The cap keeps relabelled goals within 8 s of the row: a window to the episode's end (up to 150
+# steps) solved goalA_sparse with 2 of 5 seeds against this one's 5 of 5 (BENCHMARKS.md, "Findings").
 HER_SEGMENT_LENGTH = 32
 
 
