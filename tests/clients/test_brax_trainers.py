@@ -11,6 +11,7 @@ import pytest
 
 from quadnav_jax.apps import train_brax
 from quadnav_jax.apps.brax_compat import brax_on_current_jax
+from quadnav_jax.cli import compose_run_config
 from quadnav_jax.envs import wrap_for_brax
 
 EPISODE_LENGTH = 150
@@ -83,4 +84,4 @@ def test_ppo_entry_point_trains_and_compares_with_the_baselines(tmp_path):
         < report["controllers"]["straight_line"]["success_rate"]
     )
     with pytest.raises(Exception, match="brax.algorithm"):
-        train_brax.trainer(train_brax.compose_run_config(["experiment=goalA"]))
+        train_brax.trainer(compose_run_config(["experiment=goalA"]))
