@@ -24,7 +24,6 @@ import datetime
 import json
 import shlex
 import time
-from importlib import resources
 from pathlib import Path
 
 import jax
@@ -32,7 +31,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from benchmarks import record
-from quadnav_jax.cli import compose_run_config
+from quadnav_jax.cli import compose_run_config, config_groups
 from quadnav_jax.config import RunConfig, replace
 from quadnav_jax.evaluation.metrics import bootstrap_ci
 from quadnav_jax.training.loop import make_train, make_train_fns
@@ -45,12 +44,7 @@ ACTORS = {"best": "best_actor_params", "final": "final_actor_params"}
 
 def default_experiments() -> list[str]:
     """Every experiment config of the package but the energy ones (energy_*), paper's first."""
-    folder = resources.files("quadnav_jax") / "experiments" / "experiment"
-    names = {
-        entry.name[: -len(".yaml")]
-        for entry in folder.iterdir()
-        if entry.name.endswith(".yaml") and not entry.name.startswith("energy_")
-    }
+    names = {n for n in config_groups()["experiment"] if not n.startswith("energy_")}
     return [n for n in PAPER_ORDER if n in names] + sorted(names - set(PAPER_ORDER))
 
 

@@ -10,13 +10,11 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from quadnav_jax.cli import EXPERIMENTS_DIR, compose_run_config
+from quadnav_jax.cli import compose_run_config, config_groups
 from quadnav_jax.config import ConfigError, EnvConfig
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
 
-ALL_ENVS: tuple[str, ...] = tuple(
-    sorted(path.stem for path in (EXPERIMENTS_DIR / "experiment").glob("*.yaml"))
-)
+ALL_ENVS: tuple[str, ...] = tuple(config_groups()["experiment"])
 """Names `load` accepts: the experiments of the paper's section 4 (and the project's extra ones)."""
 
 
