@@ -187,16 +187,20 @@ def update(state: LearnerState, batch: Batch, key: jax.Array) -> tuple[LearnerSt
         optimizer, critic_grads, state.critic_opt_state, state.critic_params, hp.critic_lr
     )
 
-    # --- Actor: maximise Q_1(s, mu(s)) under the freshly updated critic (Algorithm 1's order).
-    def actor_loss_fn(actor_params: Params) -> jax.Array:
+    # --- Actor: maximise Q_1(s, mu(s)) under the freshly updated critic (Algorithm 1's order),
+    # less preactivation_penalty x the mean squared pre-tanh output (0 in the paper). Deep in
+    # tanh's saturation dQ/da reaches the weights scaled by 1 - tanh^2 ~ 0, and an actor that has
+    # pinned an action at -1 stays there; the penalty's gradient 2 x lambda x grows instead.
+    def actor_loss_fn(actor_params: Params) -> tuple[jax.Array, jax.Array]:
         first_critic = jax.tree.map(lambda x: x[0], critic_params)
-        return -jnp.mean(
-            make_critic(structure).apply(
-                first_critic, batch.obs, actor.apply(actor_params, batch.obs)
-            )
-        )
+        preactivation = actor.apply(actor_params, batch.obs, preactivation=True)
+        q_new = make_critic(structure).apply(first_critic, batch.obs, jnp.tanh(preactivation))
+        penalty = jnp.mean(jnp.sum(jnp.square(preactivation), axis=-1))
+        return -jnp.mean(q_new) + hp.preactivation_penalty * penalty, -jnp.mean(q_new)
 
-    actor_loss, actor_grads = jax.value_and_grad(actor_loss_fn)(state.actor_params)
+    (_, actor_loss), actor_grads = jax.value_and_grad(actor_loss_fn, has_aux=True)(
+        state.actor_params
+    )
     actor_params, actor_opt_state = descend(
         optimizer, actor_grads, state.actor_opt_state, state.actor_params, hp.actor_lr
     )

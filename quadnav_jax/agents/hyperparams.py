@@ -37,6 +37,7 @@ class Hyperparams:
     epsilon_start: jax.Array
     epsilon_decay: jax.Array
     epsilon_min: jax.Array
+    preactivation_penalty: jax.Array
 
     @classmethod
     def from_config(cls, agent: AgentConfig) -> Hyperparams:

@@ -46,7 +46,8 @@ class Actor(nn.Module):
     action_dim: int
 
     @nn.compact
-    def __call__(self, obs: jax.Array) -> jax.Array:
+    def __call__(self, obs: jax.Array, preactivation: bool = False) -> jax.Array:
+        """mu(s), or with `preactivation` the output layer's value before the tanh."""
         x = _relu_mlp_trunk(obs, self.hidden_sizes)
         # Small final layer keeps the pre-tanh output near 0 at init: the first actions are
         # near the centre of the range (tanh unsaturated, so its gradient is not vanishing) and
@@ -57,7 +58,7 @@ class Actor(nn.Module):
             bias_init=symmetric_uniform(FINAL_LAYER_INIT_SCALE),
             name="output",
         )(x)
-        return jnp.tanh(x)
+        return x if preactivation else jnp.tanh(x)
 
 
 class Critic(nn.Module):

@@ -78,6 +78,10 @@ class AgentConfig:
     is still 0.97 after 200k transitions). With one env (preset=paper) the two are the same."""
     epsilon_min: float = 0.0
     """Floor of the noise scale."""
+    preactivation_penalty: float = 0.0
+    """Weight of the mean squared pre-tanh action (summed over its 3 components) added to the
+    actor's loss, as in the HER paper's DDPG; it keeps the actor out of tanh's flat tails. 0: none
+    (the paper's Algorithm 1)."""
 
     def __post_init__(self) -> None:
         check_types(self, "agent.")
@@ -100,6 +104,7 @@ class AgentConfig:
             "epsilon_start",
             "epsilon_decay",
             "epsilon_min",
+            "preactivation_penalty",
         ):
             check_at_least_zero(f"agent.{name}", getattr(self, name))
         if self.epsilon_min > self.epsilon_start:
