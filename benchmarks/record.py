@@ -25,8 +25,11 @@ The file is one JSON object:
 
 `<date>` is the UTC day (YYYYMMDD) and `<device>` a slug of the card (`nvidia-h100`) or of the
 CPU (`cpu-2core`): a second run on the same day and device replaces that day's file, so the
-folder keeps one file per day and machine. `python -m benchmarks.tables` turns the latest file per
-device into BENCHMARKS.md's tables.
+folder keeps one file per day and machine. A benchmark split over several calls (one device call
+has a time limit) takes `--merge` (`add_merge_option`) and passes its rows through
+`merge_with_todays_file` before write_rows: the earlier calls' rows that this call does not rerun
+stay in the file, each with the `command` of its call. `python -m benchmarks.tables` turns the
+latest file per device into BENCHMARKS.md's tables.
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ import re
 import shlex
 import subprocess
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -59,6 +62,16 @@ def add_results_option(parser: argparse.ArgumentParser) -> None:
         default=str(RESULTS_ROOT),
         help="root of the JSON results, <root>/<script>/<date>_<device>.json "
         "(default: results/benchmarks of this checkout)",
+    )
+
+
+def add_merge_option(parser: argparse.ArgumentParser) -> None:
+    """`--merge`: keep the rows of today's file that this call does not rerun (merge_with_todays_file)."""
+    parser.add_argument(
+        "--merge",
+        action="store_true",
+        help="keep the rows of today's file for this device that this call does not rerun "
+        "(one benchmark split over several calls)",
     )
 
 
@@ -163,6 +176,41 @@ def json_safe(value: Any) -> Any:
     return str(value)
 
 
+def command_line(script: str, argv: Sequence[str]) -> str:
+    """The call `python -m benchmarks.<script> <argv>`, as it can be rerun from the repository root."""
+    return shlex.join(["python", "-m", f"benchmarks.{script}", *argv])
+
+
+def results_path(script: str, root: str | Path, info: dict, day: datetime.datetime) -> Path:
+    """`<root>/<script>/<YYYYMMDD>_<device>.json`: the file of `day` (UTC) on machine `info`."""
+    return Path(root) / script / f"{day:%Y%m%d}_{device_slug(info)}.json"
+
+
+def merge_with_todays_file(
+    script: str,
+    rows: list[dict],
+    root: str | Path,
+    row_key: Callable[[dict], tuple],
+) -> tuple[list[dict], str | None]:
+    """`rows` after the rows of today's file of `script` for this device (the one write_rows
+    would replace) whose `row_key` none of `rows` has, and a note saying that the file holds
+    several calls' rows (None when it holds this call's only; the earlier note when every
+    earlier row is rerun). Each row should carry its call's `command` (command_line)."""
+    path = results_path(script, root, machine(), datetime.datetime.now(datetime.UTC))
+    if not path.is_file():
+        return rows, None
+    earlier = json.loads(path.read_text())
+    replaced = {row_key(r) for r in rows}
+    kept = [r for r in earlier["rows"] if row_key(r) not in replaced]
+    if not kept:
+        return rows, earlier.get("notes")
+    calls = len({r.get("command") for r in kept + rows})
+    return (
+        kept + rows,
+        f"Rows of {calls} calls on this day and device; each row's `command` is its call",
+    )
+
+
 def write_rows(
     script: str,
     rows: Sequence[dict],
@@ -183,13 +231,13 @@ def write_rows(
         jaxlib=_version("jaxlib"),
         date=now.isoformat(timespec="seconds"),
         git_commit=git_commit(),
-        command=shlex.join(["python", "-m", f"benchmarks.{script}", *argv]),
+        command=command_line(script, argv),
         xla_flags=os.environ.get("XLA_FLAGS", ""),
         rows=json_safe(list(rows)),
     )
     if notes:
         record["notes"] = notes
-    path = Path(root) / script / f"{now:%Y%m%d}_{device_slug(info)}.json"
+    path = results_path(script, root, info, now)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(record, indent=1, allow_nan=False) + "\n")
     print(f"rows written to {path}")

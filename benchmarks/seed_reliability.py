@@ -20,11 +20,9 @@ only the evaluation grid differs (a fixed iteration interval, see training/loop.
 
 from __future__ import annotations
 
-import datetime
 import json
 import shlex
 import time
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -194,29 +192,9 @@ def print_table(rows: list[dict]) -> None:
                 print(f"{seed} | {actor} | " + " | ".join(cells))
 
 
-def _row_key(row: dict) -> tuple:
+def row_key(row: dict) -> tuple:
+    """What a rerun replaces in --merge: a row of the same experiment, overrides and seeds."""
     return (row.get("experiment"), row.get("overrides"), tuple(row.get("seeds") or ()))
-
-
-def merge_with_todays_file(rows: list[dict], root: str | Path) -> tuple[list[dict], str | None]:
-    """`rows` after the rows of today's file for this device (as record.write_rows names it)
-    that they do not replace (same experiment, overrides and seeds), and a note saying so: a
-    benchmark split over several calls (one device call has a time limit) ends in one file."""
-    today = datetime.datetime.now(datetime.UTC)
-    name = f"{today:%Y%m%d}_{record.device_slug(record.machine())}.json"
-    path = Path(root) / "seed_reliability" / name
-    if not path.is_file():
-        return rows, None
-    earlier = json.loads(path.read_text())
-    replaced = {_row_key(r) for r in rows}
-    kept = [r for r in earlier["rows"] if _row_key(r) not in replaced]
-    if not kept:
-        return rows, earlier.get("notes")
-    calls = len({r.get("command") for r in kept + rows})
-    return (
-        kept + rows,
-        f"Rows of {calls} calls on this day and device; each row's `command` is its call",
-    )
 
 
 def main(argv: list[str] | None = None) -> list[dict]:
@@ -234,12 +212,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     )
     parser.add_argument("--num-seeds", type=int, default=8)
     parser.add_argument("--first-seed", type=int, default=0)
-    parser.add_argument(
-        "--merge",
-        action="store_true",
-        help="keep the rows of today's file for this device that this call does not rerun "
-        "(one benchmark split over several calls)",
-    )
+    record.add_merge_option(parser)
     args, argv = record.parse_benchmark_args(parser, argv)
     experiments = args.experiments or default_experiments()
     print(
@@ -247,7 +220,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
         f"experiments {' '.join(experiments)}",
         flush=True,
     )
-    command = shlex.join(["python", "-m", "benchmarks.seed_reliability", *argv])
+    command = record.command_line("seed_reliability", argv)
     rows = []
     for experiment in experiments:
         for spec in args.runs:
@@ -258,7 +231,9 @@ def main(argv: list[str] | None = None) -> list[dict]:
     print_table(rows)
     notes = None
     if args.merge:
-        rows, notes = merge_with_todays_file(rows, args.results_dir)
+        rows, notes = record.merge_with_todays_file(
+            "seed_reliability", rows, args.results_dir, row_key
+        )
     record.write_rows("seed_reliability", rows, argv, root=args.results_dir, notes=notes)
     return rows
 

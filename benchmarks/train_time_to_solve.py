@@ -13,7 +13,8 @@ on the code of git revision REV (exported with `git archive`, our previous defau
 reference), and `--l2f` times the step rate of Learning to Fly's simulator (the `l2f` package,
 benchmarks/l2f_step_rate.py) where it is installed. The closing table puts each of our times
 beside its baseline (medians over `--repeats`), and the L2F training time measured on this CPU
-as the external reference.
+as the external reference. With `--merge` today's results file keeps the rows of earlier calls
+that this one does not rerun (same overrides, cache, code and repeat; the L2F row).
 
     python -m benchmarks.train_time_to_solve --warm --runs "" "env.physics=rigid"
     python -m benchmarks.train_time_to_solve --warm --repeats 3 --baseline-commit 46fdd10 --l2f \
@@ -41,6 +42,9 @@ from benchmarks import record
 L2F_TRAINING = (
     "L2F TD3, 300k steps: 40.6-41.6 s on this 2-core CPU (2026-12-15); 18 s on a laptop (its paper)"
 )
+
+SCRIPT = "train_time_to_solve"
+"""Its folder under results/benchmarks/."""
 
 BREAKDOWN = (
     "startup_s",
@@ -215,6 +219,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
         action="store_true",
         help="time L2F's simulator step (the l2f package) in the same call, if installed",
     )
+    record.add_merge_option(parser)
     args, argv = record.parse_benchmark_args(parser, argv)
     import jax  # after configure_xla (and only to name the devices: the runs are subprocesses)
 
@@ -271,8 +276,19 @@ def main(argv: list[str] | None = None) -> list[dict]:
                 )
             )
     print_side_by_side(rows)
-    record.write_rows("train_time_to_solve", rows, argv, root=args.results_dir)
+    command = record.command_line(SCRIPT, argv)
+    rows = [dict(r, command=command) for r in rows]
+    notes = None
+    if args.merge:
+        rows, notes = record.merge_with_todays_file(SCRIPT, rows, args.results_dir, row_key)
+    record.write_rows(SCRIPT, rows, argv, root=args.results_dir, notes=notes)
     return rows
+
+
+def row_key(row: dict) -> tuple:
+    """What a rerun replaces in --merge: a run of the same overrides, cache, code and repeat,
+    or the L2F measurement (its `reference`)."""
+    return tuple(row.get(name) for name in ("overrides", "cache", "code", "repeat", "reference"))
 
 
 def _label(row: dict) -> str:

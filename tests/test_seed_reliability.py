@@ -54,7 +54,10 @@ def test_merge_keeps_the_rows_a_later_call_does_not_rerun(tmp_path):
     """Two calls on one day and device end in one file: the second call's rows replace the
     first's of the same experiment, overrides and seeds, and the others stay."""
     from benchmarks import record
-    from benchmarks.seed_reliability import merge_with_todays_file
+    from benchmarks.seed_reliability import row_key
+
+    def merge_with_todays_file(rows: list[dict], root) -> tuple[list[dict], str | None]:
+        return record.merge_with_todays_file("seed_reliability", rows, root, row_key)
 
     def row(experiment: str, overrides: str, command: str) -> dict:
         return dict(experiment=experiment, overrides=overrides, seeds=[0, 1], command=command)
