@@ -15,6 +15,7 @@ from quadnav_jax.cli import (
     apply_overrides,
     compose_run_config,
     parse_command_line,
+    parse_overrides,
     typed_values,
 )
 from quadnav_jax.config import ConfigError, EnvConfig, RunConfig, to_dict
@@ -186,6 +187,48 @@ def test_without_flags_the_command_line_is_composed():
     assert parse_command_line(["seed=5"], "quadnav_jax.train") == compose_run_config(["seed=5"])
     with pytest.raises(ConfigError, match=r"unknown option\(s\) \['--goal'\]"):
         parse_command_line(["--goal", "A"], "quadnav_jax.differentiable.tune_pid")
+
+
+LIBRARY_UNKNOWN_OPTION = (
+    "unknown option(s) ['--goal']: the command line takes key=value overrides "
+    "(e.g. experiment=goalA seed=1)"
+)
+
+
+@pytest.mark.parametrize("path", PATHS)
+def test_an_option_is_refused_on_both_paths(path):
+    with pytest.raises(ConfigError) as error:
+        PATHS[path](["seed=1", "--goal"])
+    assert str(error.value) == LIBRARY_UNKNOWN_OPTION
+
+
+def test_the_entry_points_unknown_option_comes_from_parse_overrides(monkeypatch):
+    """One rule for every command line: parse_command_line names its program and flags through
+    parse_overrides' check (a stand-in with another message shows whose message arrives)."""
+    from quadnav_jax.cli import command_line
+
+    calls = []
+
+    def recording(overrides, **names):
+        calls.append(names)
+        return parse_overrides(overrides, **names)
+
+    monkeypatch.setattr(command_line, "parse_overrides", recording)
+    with pytest.raises(ConfigError) as error:
+        parse_command_line(["--print-config", "--goal"], "quadnav_jax.evaluate")
+    assert calls == [dict(program="quadnav_jax.evaluate", flags=("--print-config", "--help"))]
+    assert str(error.value) == (
+        "unknown option(s) ['--goal']: quadnav_jax.evaluate takes key=value overrides "
+        "(e.g. experiment=goalA seed=1), --print-config and --help"
+    )
+    with pytest.raises(ConfigError, match=r"x takes key=value overrides \(e.g. [^)]*\) and -v$"):
+        parse_overrides(["-q"], program="x", flags=("-v",))
+
+
+def test_the_unknown_option_check_is_written_once():
+    package = Path(parse_overrides.__code__.co_filename).parent
+    holders = [p.name for p in sorted(package.glob("*.py")) if "unknown option" in p.read_text()]
+    assert holders == ["compose.py"]
 
 
 @pytest.mark.parametrize("flag", ["--help", "-h"])

@@ -8,6 +8,7 @@ differentiable tools' mains) may use it.
 Its modules, one job each (every name below is importable from `quadnav_jax.cli`):
     schema        the dataclasses' field types and docstrings; a key checked, a dict typed
     compose       compose_run_config (experiments/ and overrides), apply_overrides (a saved config)
+                  and parse_overrides (the grammar, and the one unknown-option check)
     command_line  parse_command_line (overrides, --help, --print-config) and run_main (exit 2)
     outputs       the entry points' checks of their files, and JAX's compilation cache
 """

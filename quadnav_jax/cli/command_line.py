@@ -15,6 +15,7 @@ from quadnav_jax.cli.compose import (
     compose_run_config,
     config_groups,
     default_groups,
+    parse_overrides,
 )
 from quadnav_jax.cli.schema import field_docs, section_class
 from quadnav_jax.config import ConfigError, RunConfig, to_dict
@@ -114,12 +115,8 @@ def parse_command_line(
         print(usage(prog, description, keys))
         raise SystemExit(0)
     overrides = [a for a in argv if a != PRINT_CONFIG_FLAG]
-    unknown = [a for a in overrides if a.startswith("-")]
-    if unknown:
-        raise ConfigError(
-            f"unknown option(s) {unknown}: {prog} takes key=value overrides "
-            f"(e.g. experiment=goalA seed=1), {PRINT_CONFIG_FLAG} and --help"
-        )
+    # Refused here, before composing, so that the message names the entry point and its flags.
+    parse_overrides(overrides, program=prog, flags=(PRINT_CONFIG_FLAG, "--help"))
     config = compose_run_config(overrides)
     if resolve is not None:
         config = resolve(config, overrides)

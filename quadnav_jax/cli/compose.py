@@ -41,13 +41,19 @@ def default_groups() -> dict[str, str]:
     return {k: v for entry in entries if isinstance(entry, dict) for k, v in entry.items()}
 
 
-def parse_overrides(overrides: Sequence[str]) -> list[Override]:
-    """`key=value` strings parsed by hydra's override grammar (what `compose` itself uses)."""
+def parse_overrides(
+    overrides: Sequence[str], *, program: str = "the command line", flags: Sequence[str] = ()
+) -> list[Override]:
+    """`key=value` strings parsed by hydra's override grammar (what `compose` itself uses). An
+    argument starting with '-' is refused as an unknown option, the message naming `program`
+    and the `flags` it takes besides overrides: the one such check of every command line."""
     options = [o for o in overrides if o.startswith("-")]
     if options:
         raise ConfigError(
-            f"unknown option(s) {options}: the command line takes key=value overrides "
-            f"(e.g. experiment=goalA seed=1)"
+            f"unknown option(s) {options}: {program} takes key=value overrides "
+            "(e.g. experiment=goalA seed=1)"
+            + "".join(f", {f}" for f in flags[:-1])
+            + (f" and {flags[-1]}" if flags else "")
         )
     try:
         return OverridesParser.create().parse_overrides(list(overrides))
