@@ -7,6 +7,11 @@ of the target by GitHub's anchor rule. A backticked token is a repository path w
 with a top-level entry of the repository and '/' (`quadnav_jax/envs/battery.py`) or is a
 top-level file (`README.md`); it resolves from the repository root. The same path check runs on
 the docstrings and comments of the package's modules.
+
+A code pointer in a Markdown page names a symbol of a module and must name one that the module
+defines (read with ast, nothing imported): `path::symbol`, "`symbol` in `path`" (a `.py` path,
+from the repository root or from quadnav_jax/), and `Class.member` where Class is a class of the
+package (a member of it or of a base class of the package).
 """
 
 from __future__ import annotations
@@ -41,6 +46,11 @@ LINK = re.compile(r"(?<!!)\[(?:[^\]\\]|\\.)*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\
 IMAGE = re.compile(r"!\[[^\]]*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
 CODE_SPAN = re.compile(r"(`+)(.+?)\1")
 HEADING = re.compile(r"^ {0,3}(#{1,6})\s+(.*?)\s*#*\s*$")
+SYMBOL = r"[A-Za-z_]\w*(?:\.\w+)*"
+SYMBOL_IN_PATH = re.compile(rf"`({SYMBOL})` in `([\w/.-]+\.py)`")
+PATH_SYMBOL = re.compile(rf"^([\w/.-]+\.py)::({SYMBOL})$")
+CLASS_MEMBER = re.compile(r"^([A-Z]\w*)\.([A-Za-z_]\w*)$")
+PACKAGE = "quadnav_jax"
 
 
 # --------------------------------------------------------------------------------------------
@@ -164,6 +174,98 @@ def python_prose(source: str) -> list[tuple[int, str]]:
     return pieces
 
 
+def _assigned_names(statement: ast.stmt) -> set[str]:
+    """Names bound by an assignment, definition or import statement (one level, no bodies)."""
+    if isinstance(statement, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+        return {statement.name}
+    if isinstance(statement, ast.Assign):
+        return {t.id for t in statement.targets if isinstance(t, ast.Name)}
+    if isinstance(statement, ast.AnnAssign) and isinstance(statement.target, ast.Name):
+        return {statement.target.id}
+    return set()
+
+
+def class_members(node: ast.ClassDef) -> set[str]:
+    """A class's methods, class attributes and dataclass fields, and the `self.x` its methods set."""
+    members = set().union(*(_assigned_names(s) for s in node.body))
+    for item in ast.walk(node):
+        if (
+            isinstance(item, (ast.Assign, ast.AnnAssign))
+            and isinstance(
+                target := getattr(item, "target", None) or item.targets[0], ast.Attribute
+            )
+            and isinstance(target.value, ast.Name)
+            and target.value.id == "self"
+        ):
+            members.add(target.attr)
+    return members
+
+
+def module_defines(tree: ast.Module, symbol: str, classes: dict[str, list[ast.ClassDef]]) -> bool:
+    """Whether module `tree` defines `symbol` (`name` or `Class.member`, a base's member too)."""
+    name, _, member = symbol.partition(".")
+    top = {n: s for s in tree.body for n in _assigned_names(s)}
+    if name not in top:
+        return False
+    if not member:
+        return True
+    return isinstance(top[name], ast.ClassDef) and has_member(top[name], member, classes)
+
+
+def has_member(node: ast.ClassDef, member: str, classes: dict[str, list[ast.ClassDef]]) -> bool:
+    """`member` of class `node` or of one of its bases that `classes` (the package's) holds."""
+    if member in class_members(node):
+        return True
+    bases = [b.id if isinstance(b, ast.Name) else getattr(b, "attr", "") for b in node.bases]
+    return any(has_member(base, member, classes) for b in bases for base in classes.get(b, []))
+
+
+def package_classes(repo: Path, modules: list[str]) -> dict[str, list[ast.ClassDef]]:
+    """{class name: its definitions} over the package's modules (top level)."""
+    found: dict[str, list[ast.ClassDef]] = {}
+    for name in modules:
+        for node in ast.parse((repo / name).read_text(encoding="utf-8")).body:
+            if isinstance(node, ast.ClassDef):
+                found.setdefault(node.name, []).append(node)
+    return found
+
+
+def code_pointers(text: str) -> list[tuple[int, str, str | None]]:
+    """(line, symbol, path or None) of every code pointer in a Markdown page's prose."""
+    pointers = []
+    for number, line in prose_lines(text):
+        for match in SYMBOL_IN_PATH.finditer(line):
+            pointers.append((number, match.group(1), match.group(2)))
+        for match in CODE_SPAN.finditer(line):
+            token = match.group(2).strip()
+            if found := PATH_SYMBOL.match(token):
+                pointers.append((number, found.group(2), found.group(1)))
+            elif CLASS_MEMBER.match(token):
+                pointers.append((number, token, None))
+    return pointers
+
+
+def broken_pointers(
+    where: str, text: str, repo: Path, classes: dict[str, list[ast.ClassDef]]
+) -> list[str]:
+    """Code pointers of a page whose module is missing or does not define the symbol; a bare
+    `Class.member` is checked only where Class is one of `classes`."""
+    problems = []
+    for number, symbol, path in code_pointers(text):
+        here = f"{where}:{number}: `{symbol}`"
+        if path is None:
+            name, member = symbol.split(".")
+            if name in classes and not any(has_member(c, member, classes) for c in classes[name]):
+                problems.append(f"{here}: class {name} has no member {member}")
+            continue
+        module = next((repo / p for p in (path, f"{PACKAGE}/{path}") if (repo / p).is_file()), None)
+        if module is None:
+            problems.append(f"{here}: no module {path}")
+        elif not module_defines(ast.parse(module.read_text(encoding="utf-8")), symbol, classes):
+            problems.append(f"{here}: {path} defines no {symbol}")
+    return problems
+
+
 def outside_citations(where: str, text: str) -> list[str]:
     """Lines of `text` that cite something outside the repository."""
     return [
@@ -203,6 +305,17 @@ def test_markdown_links_and_paths_resolve(files):
         problems += broken_links(REPO / name, text, REPO)
         problems += broken_paths(name, text, REPO, folders, top_files)
     assert not problems, "\n".join(problems)
+
+
+def test_markdown_code_pointers_name_defined_symbols(files):
+    modules = [path for path in checked(files, (".py",)) if path.startswith(f"{PACKAGE}/")]
+    classes = package_classes(REPO, modules)
+    problems, pointers = [], 0
+    for name in checked(files, (".md",)):
+        text = (REPO / name).read_text(encoding="utf-8")
+        pointers += len(code_pointers(text))
+        problems += broken_pointers(name, text, REPO, classes)
+    assert pointers > 10 and not problems, "\n".join(problems)
 
 
 def test_package_docstring_and_comment_paths_resolve(files):
@@ -288,3 +401,33 @@ def test_checker_finds_broken_links_paths_and_citations(tmp_path):
     assert outside_citations("m.py", "the s" + "teering repo") and not outside_citations(
         "m.py", "eq. 3"
     )
+
+
+def test_pointer_checker_finds_missing_modules_symbols_and_members(tmp_path):
+    module = tmp_path / PACKAGE / "envs" / "env.py"
+    module.parent.mkdir(parents=True)
+    module.write_text(
+        "LIMIT: int = 3\nNAMES = ('a',)\n\n\ndef step(): ...\n\n\n"
+        "class Base:\n    def reset(self): ...\n\n\n"
+        "class Env(Base):\n    size: int = 1\n\n    def __init__(self):\n        self.model = 0\n"
+    )
+    classes = package_classes(tmp_path, [f"{PACKAGE}/envs/env.py"])
+    text = "\n".join(
+        [
+            "`step` in `quadnav_jax/envs/env.py`, `envs/env.py::NAMES`, `envs/env.py::Env.reset`",
+            "`LIMIT` in `envs/env.py`; `Env.size`, `Env.model`, `Env.reset`; `Other.thing` (not ours)",
+            "`gone` in `quadnav_jax/envs/env.py`, `envs/none.py::step`, `envs/env.py::Env.gone`",
+            "`Base.size` `envs/env.py::step.inner`",
+            "```",
+            "`fenced` in `envs/env.py`",
+            "```",
+        ]
+    )
+    assert len(code_pointers(text)) == 13
+    assert broken_pointers("P.md", text, tmp_path, classes) == [
+        "P.md:3: `gone`: quadnav_jax/envs/env.py defines no gone",
+        "P.md:3: `step`: no module envs/none.py",
+        "P.md:3: `Env.gone`: envs/env.py defines no Env.gone",
+        "P.md:4: `Base.size`: class Base has no member size",
+        "P.md:4: `step.inner`: envs/env.py defines no step.inner",
+    ]
