@@ -6,27 +6,34 @@ same env as `python -m quadnav_jax.train`, wrapped by `quadnav_jax.envs.wrap_for
 evaluation (brax's evaluator, `eval_episodes` episodes) is logged; the first at or above
 `solved_success` gives the time to solve, counted from process start (imports and compilation
 included, as for the project's learner). The run ends with the same final comparison as
-`quadnav_jax.train`: the final policy (controller 'agent') beside PID1, PID2 and the straight
-line on `final_eval_episodes` identical episodes, into RUN_DIR/final_eval.json.
+`quadnav_jax.train`: the best policy (controller 'agent') and the final one ('agent_final')
+beside PID1, PID2 and the straight line on `final_eval_episodes` identical episodes, into
+RUN_DIR/final_eval.json.
 
     python -m quadnav_jax.apps.train_brax experiment=goalA algo=brax_sac env.physics=rigid
 
-The one saved policy is the final one: brax's trainers return the parameters at the end of
-training, and this entry point keeps no best beside them (unlike `quadnav_jax.train`'s
-`checkpoints/best` and `checkpoints/final`; the trainers' own per-evaluation checkpoints, PPO's
-`save_checkpoint_path` and SAC's `checkpoint_logdir`, are left off). Its 'agent' is therefore
-the final policy, and curve.csv's last row is that policy's periodic evaluation. brax's network
-is not the project's `Actor`, so `agent_run=` cannot read a brax run.
+Two policies are kept, as `quadnav_jax.train` keeps `checkpoints/best` and `checkpoints/final`:
+the final one (the parameters brax's trainer returns) and the best one, the parameters of the
+periodic evaluation with the highest return (the project learner's rule; the evaluation before
+training, of the untrained policy, is no candidate). No callback of brax's SAC sees the
+parameters (PPO's `policy_params_fn` does, apart from the score), so both trainers write their
+own per-evaluation checkpoints (PPO's `save_checkpoint_path`, SAC's `checkpoint_logdir`) into a
+temporary folder, and the best one is read back from it. The final comparison flies the best
+policy as 'agent' and the final one as 'agent_final' (the final one alone as 'agent' where no
+evaluation during training kept parameters); the last line printed says which is which.
+brax's network is not the project's `Actor`, so `agent_run=` cannot read a brax run.
 
 RUN_DIR (default runs/<experiment>-brax_<algorithm>-s<seed>) holds config.json, params.pkl (brax's
-`brax.io.model` format: the final policy), curve.csv, final_eval.json (+ trajectories, figures)
-and summary.json.
+`brax.io.model` format: the final policy), params_best.pkl (the same format: the best policy),
+curve.csv, final_eval.json (+ trajectories, figures) and summary.json.
 """
 
 from __future__ import annotations
 
 import csv
 import json
+import math
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -40,7 +47,7 @@ from quadnav_jax.apps.brax_compat import brax_on_current_jax
 from quadnav_jax.cli import enable_compilation_cache, parse_command_line, run_main
 from quadnav_jax.config import ConfigError, RunConfig, replace, to_dict
 from quadnav_jax.control.base import Controller
-from quadnav_jax.controller_registry import build_controllers
+from quadnav_jax.controller_registry import AGENT_FINAL, build_controllers
 from quadnav_jax.envs import QuadNavEnv, wrap_for_brax
 from quadnav_jax.evaluate import evaluate_run_config, format_table
 from quadnav_jax.runtime import configure_xla
@@ -56,6 +63,11 @@ KEYS = (
     "solved_success",
 )
 """The keys its --help lists (the task is env.*)."""
+CHECKPOINT_ARGUMENT = {"ppo": "save_checkpoint_path", "sac": "checkpoint_logdir"}
+"""The trainer's argument naming the folder of its per-evaluation checkpoints (one per evaluation
+during training, `<step:012d>/`, the parameters that evaluation flew)."""
+FINAL_PARAMS, BEST_PARAMS = "params.pkl", "params_best.pkl"
+"""The final and the best policy's parameters in RUN_DIR (brax.io.model's format)."""
 BASELINES = ("pid1", "pid2", "straight_line")
 """The controllers the final comparison puts beside the trained policy (as quadnav_jax.train does)."""
 
@@ -124,8 +136,28 @@ def policy_controller(make_inference_fn: Callable[..., Any], params: Any) -> Con
     return Controller(params=params, init_state=lambda obs: (), act=act)
 
 
+def best_evaluation(curve: Sequence[dict[str, float]], checkpoints: Path) -> dict[str, Any] | None:
+    """The row of `curve` with the highest return among the evaluations whose parameters brax
+    checkpointed under `checkpoints` (the first of equals), with those parameters under
+    'params'; None when there is none."""
+    best: dict[str, Any] | None = None
+    for row in curve:
+        saved = checkpoints / f"{int(row['transitions']):012d}"
+        if not saved.is_dir() or math.isnan(row["return_mean"]):
+            continue
+        if best is None or row["return_mean"] > best["return_mean"]:
+            best = dict(row, checkpoint=saved)
+    if best is None:
+        return None
+    from brax.training import checkpoint  # brax's checkpoint reader loads only for a brax run
+
+    # A tuple, as the trainers return their parameters (the reader gives a list).
+    return dict(best, params=tuple(checkpoint.load(best.pop("checkpoint"))))
+
+
 def train(config: RunConfig, env: QuadNavEnv | None = None) -> dict[str, Any]:
-    """Train with brax's trainer; returns the summary (curve, time to solve, final comparison)."""
+    """Train with brax's trainer; returns the summary (curve, time to solve), the final
+    parameters and the best evaluation's (`best`: its curve row and 'params', or None)."""
     env = env or QuadNavEnv(config.env)
     train_fn, kwargs = trainer(config)
     curve: list[dict[str, float]] = []
@@ -150,9 +182,12 @@ def train(config: RunConfig, env: QuadNavEnv | None = None) -> dict[str, Any]:
             flush=True,
         )
 
-    with brax_on_current_jax():
-        make_inference_fn, params, _ = train_fn(environment=env, progress_fn=progress, **kwargs)
-    train_wall = time.time() - started
+    with tempfile.TemporaryDirectory(prefix="brax_evaluations_") as checkpoints:
+        kwargs[CHECKPOINT_ARGUMENT[config.brax.algorithm]] = checkpoints
+        with brax_on_current_jax():
+            make_inference_fn, params, _ = train_fn(environment=env, progress_fn=progress, **kwargs)
+        train_wall = time.time() - started
+        best = best_evaluation(curve, Path(checkpoints))
     return dict(
         status="solved" if solved else "finished",
         algorithm=config.brax.algorithm,
@@ -163,6 +198,7 @@ def train(config: RunConfig, env: QuadNavEnv | None = None) -> dict[str, Any]:
         curve=curve,
         make_inference_fn=make_inference_fn,
         params=params,
+        best=best,
     )
 
 
@@ -182,9 +218,13 @@ def run(config: RunConfig) -> dict[str, Any]:
     env = QuadNavEnv(config.env)
     result = train(config, env)
     make_inference_fn, params = result.pop("make_inference_fn"), result.pop("params")
+    best = result.pop("best")
+    best_params = None if best is None else best.pop("params")
     from brax.io import model  # brax's own parameter file format
 
-    model.save_params(str(run_dir / "params.pkl"), params)
+    model.save_params(str(run_dir / FINAL_PARAMS), params)
+    if best_params is not None:
+        model.save_params(str(run_dir / BEST_PARAMS), best_params)
     with (run_dir / "curve.csv").open("w", newline="") as handle:
         writer = csv.DictWriter(
             handle, fieldnames=list(result["curve"][0]) if result["curve"] else ["transitions"]
@@ -192,13 +232,24 @@ def run(config: RunConfig) -> dict[str, Any]:
         writer.writeheader()
         writer.writerows(result["curve"])
     controllers = build_controllers([c for c in BASELINES if c in config.controllers], config, env)
-    controllers["agent"] = policy_controller(make_inference_fn, params)
+    if best is None:
+        controllers["agent"] = policy_controller(make_inference_fn, params)
+        compared = f"agent = the final policy ({FINAL_PARAMS}; no evaluation during training)"
+    else:
+        controllers["agent"] = policy_controller(make_inference_fn, best_params)
+        controllers[AGENT_FINAL] = policy_controller(make_inference_fn, params)
+        compared = (
+            f"agent = the best policy ({BEST_PARAMS}: return {best['return_mean']:.2f} at "
+            f"{best['transitions']} transitions), {AGENT_FINAL} = the final one ({FINAL_PARAMS})"
+        )
     eval_config = replace(config, controllers=tuple(controllers))
     report = evaluate_run_config(
         eval_config, controllers, out_dir=run_dir, json_name="final_eval.json", env=env
     )
     print(format_table(report))
-    result.update(final_eval=report, wall_s=time.time() - PROCESS_START)
+    result.update(
+        best_eval=best, compared=compared, final_eval=report, wall_s=time.time() - PROCESS_START
+    )
     (run_dir / "summary.json").write_text(json.dumps(result, indent=2, default=float))
     solved = (
         "not solved"
@@ -206,6 +257,7 @@ def run(config: RunConfig) -> dict[str, Any]:
         else f"solved at {result['time_to_solve_s']:.1f} s ({result['transitions_to_solve']} transitions)"
     )
     print(f"done in {result['wall_s']:.0f} s, {solved}; results in {run_dir}")
+    print(f"final comparison: {compared}")
     return result
 
 
