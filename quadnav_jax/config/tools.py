@@ -47,8 +47,12 @@ class ReportConfig:
     figures: bool = True
     """Draw the figures (false: tables only)."""
     results_md: str = ""
-    """Markdown file (RESULTS.md) whose energy section, between its marker comments, is
-    rewritten; '' leaves every file outside `out` alone."""
+    """Markdown file (RESULTS.md) whose energy and seed-reliability sections, each between its
+    marker comments, are rewritten; '' leaves every file outside `out` alone."""
+    reliability: str = "results/benchmarks/seed_reliability"
+    """Folder of benchmarks/seed_reliability.py's <YYYYMMDD>_<device>.json files: the rows at
+    each experiment's current defaults become `results_md`'s seed-reliability section ('': no
+    such section)."""
 
     def __post_init__(self) -> None:
         check_types(self, "report.")

@@ -2,6 +2,7 @@
 
 python -m quadnav_jax.report report.runs=runs report.out=results/report
 python -m quadnav_jax.report report.runs=runs report.results_md=RESULTS.md
+python -m quadnav_jax.report report.results_md=RESULTS.md   # only its seed-reliability section
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from typing import Any
 
 from quadnav_jax.cli import check_output_paths, parse_command_line, run_main
 from quadnav_jax.config import ConfigError
+from quadnav_jax.report.reliability_markdown import splice_reliability_section
 from quadnav_jax.report.results import TABLE_FILE, build_report
 from quadnav_jax.runtime import configure_xla
 
@@ -28,9 +30,15 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     argv = list(sys.argv[1:] if argv is None else argv)
     config = parse_command_line(argv, PROG, __doc__, KEYS)
     options = config.report
+    if not options.runs and options.results_md and options.reliability:
+        # The seed-reliability rows are committed JSON: no run folder is needed for them.
+        path = splice_reliability_section(options.results_md, options.reliability)
+        print(f"wrote {path}'s seed-reliability section from {options.reliability}")
+        return {"results_md": str(path), "reliability": options.reliability}
     if not options.runs:
         raise ConfigError(
-            "report.runs=DIR is required: the folder holding the training run folders"
+            "report.runs=DIR is required: the folder holding the training run folders "
+            "(or report.results_md=FILE alone: only its seed-reliability section)"
         )
     if not Path(options.runs).is_dir():  # a missing input: FileNotFoundError, as build_report's
         raise FileNotFoundError(
@@ -46,6 +54,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         command=command,
         figures=options.figures,
         results_md=options.results_md or None,
+        reliability=options.reliability or None,
     )
     done = [n for n, e in results["experiments"].items() if e.get("status") == "ok"]
     out = Path(options.out)

@@ -150,14 +150,15 @@ def energy_section(
     return "\n".join(lines)
 
 
-def splice_section(path: str | Path, section: str) -> Path:
-    """Put `section` between the markers of `path` (appended with them where they are absent)."""
+def splice_section(path: str | Path, section: str, begin: str = BEGIN, end: str = END) -> Path:
+    """Put `section` between the markers `begin` and `end` of `path` (appended with them where
+    they are absent); the energy section's markers unless told others."""
     path = Path(path)
     text = path.read_text() if path.is_file() else ""
-    block = f"{BEGIN}\n{section.rstrip()}\n{END}"
-    if BEGIN in text and END in text.split(BEGIN, 1)[1]:
-        before, rest = text.split(BEGIN, 1)
-        text = before + block + rest.split(END, 1)[1]
+    block = f"{begin}\n{section.rstrip()}\n{end}"
+    if begin in text and end in text.split(begin, 1)[1]:
+        before, rest = text.split(begin, 1)
+        text = before + block + rest.split(end, 1)[1]
     else:
         text = text.rstrip() + ("\n\n" if text else "") + block + "\n"
     path.write_text(text)

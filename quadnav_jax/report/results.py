@@ -17,6 +17,7 @@ from quadnav_jax.report.energy_markdown import energy_section, splice_section
 from quadnav_jax.report.extras import read_lower_bound, read_pid_tuned
 from quadnav_jax.report.figures import make_figures
 from quadnav_jax.report.paper import EXPERIMENTS, PAPER
+from quadnav_jax.report.reliability_markdown import splice_reliability_section
 from quadnav_jax.report.runs import SeedRun, discover_runs
 from quadnav_jax.report.stats import summarize_experiment
 from quadnav_jax.report.tables import format_markdown, has_runs
@@ -80,9 +81,11 @@ def build_report(
     command: str | None = None,
     figures: bool = True,
     results_md: str | Path | None = None,
+    reliability: str | Path | None = None,
 ) -> dict[str, Any]:
     """Build results.json, results_table.md and the figures of the runs under `runs_dir` (the
-    energy section also into `results_md`'s marked block, where given). Without any training
+    energy section also into `results_md`'s marked block, where given, and the seed-reliability
+    section of the rows in the folder `reliability`, where both are given). Without any training
     run, results_table.md would hold no row of ours: it is written (saying so, with the energy
     section) only where `results_md` is not given, and an earlier report's is removed."""
     root, out, extras_dir = Path(runs_dir), Path(out), Path(extras_dir)
@@ -110,4 +113,6 @@ def build_report(
     if results_md:
         prefix = Path(os.path.relpath(out, Path(results_md).resolve().parent)).as_posix() + "/"
         splice_section(results_md, energy_section(results["energy"], prefix, drawn))
+        if reliability:
+            splice_reliability_section(results_md, reliability)
     return results
