@@ -9,10 +9,15 @@ groups them by experiment (`name` in config.json) and seed (`seed`), and writes 
     line saying so, and no file at all where the energy section goes to `report.results_md`);
   * results.json: the same numbers, per seed and aggregated, with the files they came from;
   * the figures as PNG: test curves (Fig. 2; multi-goal: Fig. 7), trajectories (Figs. 3-4),
-    battery with vs without the constraint (Fig. 5), agents vs PID1 and PID2 (Fig. 6).
+    battery with vs without the constraint (Fig. 5), agents vs PID1 and PID2 (Fig. 6);
+  * with `report.results_md=RESULTS.md`, that file's marked sections: the energy study's and the
+    seed-reliability one (every experiment's rows at its current defaults, from the JSON of
+    benchmarks/seed_reliability.py in `report.reliability`; `report.results_md` without
+    `report.runs` writes only this one, which needs no run folder).
 
 The command line is `key=value` overrides of the one config tree (`quadnav_jax.cli`); the
-report's keys are the `report.` block (`config.ReportConfig`: runs, out, extras, figures).
+report's keys are the `report.` block (`config.ReportConfig`: runs, out, extras, figures,
+results_md, reliability).
 
 Aggregation: a number of the agent is first computed per seed on that seed's final evaluation
 (identical episodes for every controller), then averaged over seeds with a 95% percentile
@@ -29,7 +34,9 @@ list, read from the experiment configs), `runs` (finding runs), `stats` (statist
 (results.json and the whole report), `__main__` (the command line); the energy study of
 docs/energy.md (`report.extras`/energy, written by benchmarks/energy_study.sh): `energy` (its
 numbers), `energy_markdown` (its section, also spliced into `report.results_md`) and
-`energy_figures` (power against speed, speed profiles).
+`energy_figures` (power against speed, speed profiles); the seed-reliability rows:
+`reliability` (which rows are the current defaults, their numbers over seeds) and
+`reliability_markdown` (their section of `report.results_md`).
 """
 
 from quadnav_jax.report.formatting import format_statistic

@@ -178,10 +178,13 @@ def classify(row: Mapping[str, Any]) -> tuple[str | None, RunConfig | None, str 
     reason) for one whose overrides compose to them but whose record does not fit; (None, None,
     None) for a row of another configuration or of an experiment that no longer exists."""
     experiment, physics = row.get("experiment"), row.get("physics")
-    if experiment not in EXPERIMENTS or not physics:
+    if experiment not in EXPERIMENTS or not physics or not row.get("seeds"):
         return None, None, None
+    if len(row.get("success_per_seed") or ()) != len(row["seeds"]):
+        return None, None, None  # no per-seed successes to compute the numbers from
     try:
-        composed = _composed((f"experiment={experiment}", *shlex.split(row.get("overrides", ""))))
+        overrides = shlex.split(row.get("overrides") or "")
+        composed = _composed((f"experiment={experiment}", *overrides))
         variants = default_configs(experiment, physics)
     except ConfigError:  # a key or value the config no longer has: not today's defaults
         return None, None, None
@@ -238,7 +241,7 @@ def select_rows(folder: str | Path) -> dict[str, Any]:
             slot = (row["experiment"], source.device, variant)
             if taken.setdefault(slot, source.day) != source.day:
                 continue  # a newer file of this device has this experiment's variant
-            has_final = row.get("final_success_per_seed") is not None
+            has_final = len(row.get("final_success_per_seed") or ()) == len(row["seeds"])
             shown.append(
                 ShownRow(
                     experiment=row["experiment"],

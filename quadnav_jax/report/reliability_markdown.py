@@ -108,7 +108,7 @@ def reliability_section(folder: str | Path) -> str:
         f"Written by `{COMMAND}` from the seed-reliability runs (`{BENCHMARK}`: a configuration's "
         f"seeds trained at once, then each seed's best actor, from its best periodic evaluation, "
         f"and its final actor fly the same held-out episodes; files `{folder}/<day>_<device>.json`, "
-        "every row of which BENCHMARKS.md shows). Per seed the success over those episodes; "
+        "the newest of each device in full in BENCHMARKS.md). Per seed the success over those episodes; "
         "solved: at or above the experiment's `solved_success`; success: the mean over seeds "
         "[95% bootstrap interval over seeds]; battery: used on the successful episodes, the mean "
         "[95% interval] over the seeds the best actor solved. The intervals are computed here "

@@ -48,11 +48,12 @@ def _episodes(reached: list[int], episodes: int = 100) -> dict:
 
 
 def benchmark_row(overrides: str, seeds=range(5), experiment="goalA", **changes) -> dict:
-    """A row as benchmarks/seed_reliability.py writes it, its figures by its own actor_figures."""
+    """A row as benchmarks/seed_reliability.py writes it, its figures by its own actor_figures
+    (up to 5 seeds: the first len(seeds) of BEST_REACHED and FINAL_REACHED)."""
     config = compose_run_config([f"experiment={experiment}", "env.physics=rigid"])
     seeds = list(seeds)
-    best = actor_figures(config, _episodes(BEST_REACHED), seeds, None)
-    final = actor_figures(config, _episodes(FINAL_REACHED), seeds, None)
+    best = actor_figures(config, _episodes(BEST_REACHED[: len(seeds)]), seeds, None)
+    final = actor_figures(config, _episodes(FINAL_REACHED[: len(seeds)]), seeds, None)
     row = dict(
         overrides=overrides,
         physics="rigid",
@@ -166,6 +167,13 @@ def test_only_the_current_defaults_are_shown(tmp_path):
         ),
         dict(benchmark_row("env.physics=rigid"), experiment="no_such_experiment"),
         benchmark_row("env.physics=rigid agent.no_such_key=1", seeds=[10]),
+        # A row without its per-seed successes: nothing to compute from.
+        {
+            "experiment": "goalA",
+            "physics": "rigid",
+            "overrides": "env.physics=rigid",
+            "seeds": [11],
+        },
     ]
     write_file(tmp_path, "20261216_cpu-2core.json", rows)
     selection = select_rows(tmp_path / "seed_reliability")
