@@ -39,7 +39,8 @@ class ReportConfig:
     """`python -m quadnav_jax.report`: the paper's table and figures rebuilt from run folders."""
 
     runs: str = ""
-    """Folder holding the training run folders (searched recursively); required."""
+    """Folder holding the training run folders (searched recursively); required, except beside
+    `results_md` alone, which then gets only its seed-reliability section."""
     out: str = "results"
     """Output folder of results_table.md, results.json and the figures."""
     extras: str = "results"
