@@ -159,6 +159,8 @@ def last_evaluation_transitions(config: RunConfig) -> int:
 def recorded_mismatch(row: Mapping[str, Any], config: RunConfig) -> str | None:
     """Why what `row` recorded of its run does not fit `config`, or None where it fits (a fact
     the row did not record is not checked, except the transitions, which every row has)."""
+    if row.get("superseded"):  # set by hand on a row whose code was reverted since
+        return f"superseded: {row['superseded']}"
     expected, recorded = last_evaluation_transitions(config), row.get("total_transitions")
     if recorded != expected:
         shown = f"{recorded:,}" if isinstance(recorded, int) else "an unrecorded number of"

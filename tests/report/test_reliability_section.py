@@ -160,6 +160,7 @@ def test_only_the_current_defaults_are_shown(tmp_path):
         benchmark_row("env.physics=rigid agent.tau=0.005", seeds=[4]),  # another learner
         benchmark_row("env.physics=rigid", seeds=[5], total_transitions=OLD_GRID_LAST_EVALUATION),
         benchmark_row("env.physics=rigid", seeds=[6], test_episodes=20),
+        dict(benchmark_row("env.physics=rigid", seeds=[12]), superseded="reverted code"),
         benchmark_row("env.physics=rigid", seeds=[7], experiment="goalA_sparse"),
         benchmark_row("env.physics=rigid her_relabel_prob=0", seeds=[8], experiment="goalA_sparse"),
         benchmark_row(
@@ -192,6 +193,7 @@ def test_only_the_current_defaults_are_shown(tmp_path):
             "last evaluation at 190,464 transitions, today's 196,608 (another budget or "
             "evaluation grid)",
         ),
+        ("goalA", "superseded: reverted code"),
     ]
     text = reliability_section(tmp_path / "seed_reliability")
     assert "| goalA_sparse, without HER (`her_relabel_prob=0`) |" in text
