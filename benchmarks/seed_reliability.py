@@ -221,11 +221,13 @@ def main(argv: list[str] | None = None) -> list[dict]:
         flush=True,
     )
     command = record.command_line("seed_reliability", argv)
+    # Per row, since --merge puts rows of several calls (and commits) into one day's file.
+    commit = record.git_commit()
     rows = []
     for experiment in experiments:
         for spec in args.runs:
             row = run_config(shlex.split(spec), args.num_seeds, args.first_seed, experiment)
-            row["command"] = command
+            row["command"], row["git_commit"] = command, commit
             rows.append(row)
             print(json.dumps(row), flush=True)
     print_table(rows)

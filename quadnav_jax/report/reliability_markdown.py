@@ -58,6 +58,8 @@ def table_row(shown: ShownRow) -> str:
     note = f"`{row['overrides']}`" if row.get("overrides") else "(none)"
     if row.get("call"):
         note += f"; {row['call']}"
+    if row.get("git_commit"):
+        note += f"; code of `{row['git_commit']}`"
     cells = [
         experiment,
         f"{shown.source.machine}, {shown.source.day}",

@@ -116,9 +116,10 @@ def test_numbers_come_from_the_per_seed_lists(tmp_path):
     write_file(
         tmp_path,
         "20261216_cpu-2core.json",
-        [benchmark_row("env.physics=rigid", seeds=range(5, 10), **wrong)],
+        [benchmark_row("env.physics=rigid", seeds=range(5, 10), git_commit="abc1234", **wrong)],
     )
     [row] = _cells(reliability_section(tmp_path / "seed_reliability"), "goalA")
+    assert row[-1] == "`env.physics=rigid`; code of `abc1234`"
     best = [1.0, 0.99, 0.98, 0.0, 1.0]
     mean, low, high = _bootstrap(best)
     assert mean == pytest.approx(0.794)
