@@ -1,7 +1,7 @@
 # @package _global_
 # Fidelity to Table 1 / Algorithm 1: one env, one update per env step, batch 32, buffer 5000,
 # 2500 episodes, evaluation of 10 episodes every 50 episodes, DDPG with OU noise; eq. 1's
-# observation and plain critics, whatever the experiment sets (it is composed before the preset).
+# observation, plain critics and no pre-tanh penalty, whatever the experiment sets (it is composed before the preset).
 defaults:
   - override /algo: ddpg
 num_envs: 1
@@ -20,6 +20,7 @@ agent:
   critic_layer_norm: false
   actor_hidden_sizes: [64, 64, 64]
   critic_hidden_sizes: [64, 64, 64]
+  preactivation_penalty: 0.0  # Algorithm 1's actor loss, whatever the experiment sets
   exploration: ou
   ou_theta: 0.6  # the paper's OU noise, whatever the experiment sets
   ou_sigma: 0.3
