@@ -33,6 +33,7 @@ from quadnav_jax.cli import compose_run_config, config_groups
 from quadnav_jax.config import RunConfig, replace
 from quadnav_jax.evaluation.metrics import bootstrap_ci
 from quadnav_jax.training.loop import make_train, make_train_fns
+from quadnav_jax.report.reliability import recorded_config
 
 PAPER_ORDER = ("goalA", "goalB", "goalA_nobattery", "multigoal4", "anygoal")
 """The experiments of the paper (and anygoal) first; the others follow by name."""
@@ -153,6 +154,9 @@ def run_config(
         compile_s=compile_s,
         train_s=train_s,
         final_eval_s=eval_s,
+        # The whole config it learned with, so that the report can tell a row of older defaults
+        # from one of today's even where both ran the same overrides.
+        config=recorded_config(config),
     )
     return row
 

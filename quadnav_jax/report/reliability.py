@@ -5,8 +5,9 @@ A row records only the overrides it ran with, so the rule is: its overrides, com
 `experiment=<name>`, give the config of `experiment=<name> env.physics=<its physics>` (up to
 `NOT_LEARNED_FIELDS`), or that config with HER off for an experiment that has HER on by default
 (its without-HER companion); and what the row recorded of its run agrees with that config
-(`recorded_mismatch`): a default changed after the row ran shows there, as a budget or an
-evaluation grid of another size. Per experiment, device and variant, the newest file with such a
+(`recorded_mismatch`): a default changed after the row ran shows there, in the config the row
+recorded (rows written since it records one) or as a budget or an evaluation grid of another
+size. Per experiment, device and variant, the newest file with such a
 row gives them. Every number shown is computed here from the per-seed lists (report/stats.py),
 never copied from the row's own summary.
 """
@@ -138,6 +139,36 @@ def learned_part(config: RunConfig) -> dict[str, Any]:
     return {key: value for key, value in values.items() if key not in NOT_LEARNED_FIELDS}
 
 
+def recorded_config(config: RunConfig) -> dict[str, Any]:
+    """`learned_part(config)` with dotted keys and JSON values (`agent.tau`, `env.goals`): what a
+    seed-reliability row records as its `config`, so that a default changed after the row ran is
+    seen even where its overrides still compose to today's defaults."""
+    flat: dict[str, Any] = {}
+
+    def walk(prefix: str, values: Mapping[str, Any]) -> None:
+        for key, value in values.items():
+            if isinstance(value, Mapping):
+                walk(f"{prefix}{key}.", value)
+            else:
+                flat[f"{prefix}{key}"] = json.loads(json.dumps(value))
+
+    walk("", learned_part(config))
+    return flat
+
+
+def config_mismatch(recorded: Mapping[str, Any], config: RunConfig) -> str | None:
+    """The keys whose value `recorded` (a row's `config`) and `config` disagree on, in words, or
+    None. Keys only one side has are not compared: a field added since keeps old behaviour at its
+    default, and one removed no longer exists to differ."""
+    today = recorded_config(config)
+    changed = sorted(key for key in recorded.keys() & today.keys() if recorded[key] != today[key])
+    if not changed:
+        return None
+    shown = ", ".join(f"{key}={recorded[key]} (today {today[key]})" for key in changed[:3])
+    more = f" and {len(changed) - 3} more" if len(changed) > 3 else ""
+    return f"ran with {shown}{more}: a default changed since"
+
+
 def default_configs(experiment: str, physics: str) -> dict[str, RunConfig]:
     """{variant: config} of `experiment` now: its defaults with `physics`, and HER off beside
     them where the defaults relabel with HER."""
@@ -159,8 +190,14 @@ def last_evaluation_transitions(config: RunConfig) -> int:
 def recorded_mismatch(row: Mapping[str, Any], config: RunConfig) -> str | None:
     """Why what `row` recorded of its run does not fit `config`, or None where it fits (a fact
     the row did not record is not checked, except the transitions, which every row has)."""
-    if row.get("superseded"):  # set by hand on a row whose code was reverted since
+    # Set by hand on a row that no longer stands for its overrides: its code was reverted, or a
+    # default changed before rows recorded their config.
+    if row.get("superseded"):
         return f"superseded: {row['superseded']}"
+    if row.get("config"):  # rows written since the benchmark records its whole config
+        mismatch = config_mismatch(row["config"], config)
+        if mismatch:
+            return mismatch
     expected, recorded = last_evaluation_transitions(config), row.get("total_transitions")
     if recorded != expected:
         shown = f"{recorded:,}" if isinstance(recorded, int) else "an unrecorded number of"

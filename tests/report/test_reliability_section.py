@@ -18,7 +18,7 @@ from quadnav_jax.config import ReportConfig
 from quadnav_jax.report import build_report
 from quadnav_jax.report.__main__ import main as report_main
 from quadnav_jax.report.energy_markdown import BEGIN as ENERGY_BEGIN
-from quadnav_jax.report.reliability import select_rows
+from quadnav_jax.report.reliability import recorded_config, select_rows
 from quadnav_jax.report.reliability_markdown import (
     BEGIN,
     END,
@@ -200,6 +200,28 @@ def test_only_the_current_defaults_are_shown(tmp_path):
     assert "| goalA_sparse, without HER (`her_relabel_prob=0`) |" in text
     assert (
         "No row at today's defaults yet: `goalB`, `goalA_nobattery`, `multigoal4` (`python" in text
+    )
+
+
+def test_a_recorded_config_shows_a_default_changed_since(tmp_path):
+    """Rows that record their config: one of today's defaults is shown, even beside a key today's
+    config no longer has; one whose overrides compose to today's defaults but that learned with
+    another default (here the networks' widths and tau) is left out, named by those keys."""
+    today = recorded_config(compose_run_config(["experiment=goalA", "env.physics=rigid"]))
+    older = dict(today, **{"agent.actor_hidden_sizes": [128, 128], "agent.tau": 0.5})
+    rows = [
+        benchmark_row("env.physics=rigid", seeds=[0], config=today),
+        benchmark_row("env.physics=rigid", seeds=[1], config=dict(today, removed_key=3)),
+        benchmark_row("env.physics=rigid", seeds=[2], config=older),
+    ]
+    write_file(tmp_path, "20261216_cpu-2core.json", rows)
+    selection = select_rows(tmp_path / "seed_reliability")
+    assert [s.row["seeds"] for s in selection["shown"]] == [[0], [1]]
+    [left_out] = selection["left_out"]
+    widths = list(compose_run_config(["experiment=goalA"]).agent.actor_hidden_sizes)
+    assert left_out.reason == (
+        f"ran with agent.actor_hidden_sizes=[128, 128] (today {widths}), agent.tau=0.5 "
+        f"(today {today['agent.tau']}): a default changed since"
     )
 
 
