@@ -32,8 +32,8 @@ from benchmarks import record
 from quadnav_jax.cli import compose_run_config, config_groups
 from quadnav_jax.config import RunConfig, replace
 from quadnav_jax.evaluation.metrics import bootstrap_ci
-from quadnav_jax.training.loop import make_train, make_train_fns
 from quadnav_jax.report.reliability import recorded_config
+from quadnav_jax.training.loop import make_train, make_train_fns
 
 PAPER_ORDER = ("goalA", "goalB", "goalA_nobattery", "multigoal4", "anygoal")
 """The experiments of the paper (and anygoal) first; the others follow by name."""
