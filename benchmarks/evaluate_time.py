@@ -1,17 +1,23 @@
-"""`python -m benchmarks.evaluate_time`: the evaluate CLI's rollout, fixed-length vs until-done.
+"""`python -m benchmarks.evaluate_time`: the evaluate CLI's rollout, three ways, compile and run.
 
-Times `evaluation.evaluate_controllers` (the call `python -m quadnav_jax.evaluate` makes: the
-default controllers pid1, pid2, straight_line on `final_eval_episodes` identical goal-A episodes)
-two ways, on each physics backend, in one run, so before and after print side by side:
+Times `evaluation.evaluate_controllers` (the call `python -m quadnav_jax.evaluate` makes, and the
+final comparison of `python -m quadnav_jax.train`: the default controllers pid1, pid2,
+straight_line on `final_eval_episodes` identical goal-A episodes) three ways, on each physics
+backend, in one run, so before and after print side by side:
 
   * `fixed_length`: the rollout as it was before the early stop: every episode vmapped over a
     `lax.scan` of the whole time limit (150 control steps), finished episodes frozen but stepped.
-  * `until_done`: today's `evaluation.rollout.rollout`, a `lax.while_loop` that stops once the
-    batch's last episode has ended.
+  * `per_controller`: one `evaluation.rollout.rollout` per controller in one jitted call, as it
+    was before the controllers shared a rollout: the env step is compiled once per controller.
+  * `until_done`: today's `evaluate_controllers`, one `rollout` (a `lax.while_loop` that stops
+    once the batch's last episode has ended) of every controller's episodes at once.
 
-Compile time is excluded (one warm-up call first); the figure is the median wall time of
-`--repeats` calls, with `jax.block_until_ready`. `steps_run` is the control steps the loop ran;
-`steps_alive` the control steps that belonged to an episode, summed over episodes and controllers.
+`compile_s` is `lower().compile()` of the jitted call (what a cold process pays once);
+`median_s` the median wall time of `--repeats` calls after a warm-up, with
+`jax.block_until_ready`. `steps_run` is the control steps the loops ran; `steps_alive` the
+control steps that belonged to an episode, summed over episodes and controllers. `--agents N`
+adds N randomly initialised actors of goal A's networks, as the final comparison adds the best
+and the final actor.
 """
 
 from __future__ import annotations
@@ -26,10 +32,18 @@ import jax
 import jax.numpy as jnp
 
 from benchmarks import record
+from quadnav_jax.agents import Actor
+from quadnav_jax.agents.policy import make_policy_controller
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.controller_registry import build_controllers
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
-from quadnav_jax.evaluation.rollout import episode_keys, evaluate_controllers
+from quadnav_jax.evaluation.rollout import (
+    EVALUATION_RECORD,
+    episode_batch,
+    episode_keys,
+    evaluation_program,
+    rollout,
+)
 
 
 def _fixed_length_evaluate(env, controllers, params, key, num_episodes: int, num_steps: int):
@@ -64,60 +78,100 @@ def _fixed_length_evaluate(env, controllers, params, key, num_episodes: int, num
     return results
 
 
-def _median_call_time(call, repeats: int) -> tuple[float, list[float]]:
-    jax.block_until_ready(call())  # compile and warm up: not counted
+def _per_controller_evaluate(env, controllers, params, key, num_episodes: int, num_steps: int):
+    """The evaluator before the controllers shared a rollout: one rollout per controller."""
+    keys = episode_keys(key, num_episodes)
+    states = jax.vmap(env.reset)(keys.reset)
+    return {
+        name: episode_batch(
+            rollout(env, controller, p, states, keys.act, num_steps, EVALUATION_RECORD)
+        )
+        for (name, controller), p in zip(controllers, params)
+    }
+
+
+def _compile_and_time(jitted, args, repeats: int) -> tuple[float, float, list[float], object]:
+    """(compile s, median run s, run times, the first call's output) of `jitted(*args)`."""
+    start = time.perf_counter()
+    compiled = jitted.lower(*args).compile()
+    compile_s = time.perf_counter() - start
+    out = jax.device_get(jax.block_until_ready(compiled(*args)))  # warm-up: not counted
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
-        jax.block_until_ready(call())
+        jax.block_until_ready(compiled(*args))
         times.append(time.perf_counter() - start)
-    return statistics.median(times), times
+    return compile_s, statistics.median(times), times, out
 
 
-def time_backend(physics: str, num_episodes: int, repeats: int, seed: int) -> list[dict]:
-    """Rows for one physics backend: the two rollouts, same controllers, same episodes."""
+def _controllers(config, env, agents: int) -> dict:
+    controllers = build_controllers(config.controllers, config, env)
+    for seed in range(agents):
+        actor = Actor(hidden_sizes=config.agent.actor_hidden_sizes, action_dim=3)
+        params = actor.init(jax.random.PRNGKey(seed), jnp.zeros(env.observation_size))
+        controllers[f"agent{seed}"] = make_policy_controller(params, config.env, env)
+    return controllers
+
+
+def time_backend(
+    physics: str, num_episodes: int, repeats: int, seed: int, agents: int = 0
+) -> list[dict]:
+    """Rows for one physics backend: the three rollouts, same controllers, same episodes."""
     config = compose_run_config(["experiment=goalA", f"env.physics={physics}"])
     env = QuadNavEnv(config.env)
-    controllers = build_controllers(config.controllers, config, env)
+    controllers = _controllers(config, env, agents)
     key = jax.random.PRNGKey(seed)
     num_steps = config.env.max_episode_steps
     static = tuple((name, c._replace(params=None)) for name, c in controllers.items())
     params = tuple(c.params for c in controllers.values())
-    fixed = jax.jit(_fixed_length_evaluate, static_argnums=(0, 1, 4, 5))
-    paths = {
-        "fixed_length": lambda: fixed(env, static, params, key, num_episodes, num_steps),
-        "until_done": lambda: evaluate_controllers(
-            env, controllers, key, num_episodes=num_episodes
-        ),
+    args = (env, static, params, key, num_episodes, num_steps)
+    jitted = {
+        "fixed_length": jax.jit(_fixed_length_evaluate, static_argnums=(0, 1, 4, 5)),
+        "per_controller": jax.jit(_per_controller_evaluate, static_argnums=(0, 1, 4, 5)),
+        "until_done": evaluation_program,  # what evaluate_controllers calls
     }
-    new = jax.device_get(paths["until_done"]())
-    old = jax.device_get(paths["fixed_length"]())
+    timed = {path: _compile_and_time(f, args, repeats) for path, f in jitted.items()}
+    new, per_controller = timed["until_done"][3], timed["per_controller"][3]
+    fixed = timed["fixed_length"][3]
     steps_alive = int(sum(int(batch.length.sum()) for batch in new.values()))
-    # Same episodes, same outcomes: the early stop only skips steps of ended episodes.
-    agree = all(
-        abs(float(old[n][0].sum()) - float(new[n].battery_used.sum())) < 1e-2 * num_episodes
-        for n in controllers
-    )
-    longest = max(int(batch.length.max()) for batch in new.values())
-    rows = []
-    for path, call in paths.items():
-        median, times = _median_call_time(call, repeats)
-        steps_run = num_steps if path == "fixed_length" else longest
-        rows.append(
-            {
-                "physics": physics,
-                "path": path,
-                "episodes": num_episodes,
-                "controllers": list(controllers),
-                "median_s": median,
-                "times_s": times,
-                "steps_run": steps_run,
-                "steps_stepped": steps_run * num_episodes * len(controllers),
-                "steps_alive": steps_alive,
-                "outcomes_agree": agree,
-            }
-        )
-    return rows
+    longest = {n: int(batch.length.max()) for n, batch in new.items()}
+    agree = {
+        # Same episodes, same outcomes: the early stop only skips steps of ended episodes.
+        "fixed_length": all(
+            abs(float(fixed[n][0].sum()) - float(new[n].battery_used.sum())) < 1e-2 * num_episodes
+            for n in controllers
+        ),
+        # One rollout for all or one each: the very same bits.
+        "per_controller": all(
+            all(
+                (getattr(per_controller[n], f) == getattr(new[n], f)).all()
+                for f in new[n].__dataclass_fields__
+            )
+            for n in controllers
+        ),
+        "until_done": True,
+    }
+    steps_run = {
+        "fixed_length": num_steps * len(controllers),
+        "per_controller": sum(longest.values()),
+        "until_done": max(longest.values()) * len(controllers),
+    }
+    return [
+        {
+            "physics": physics,
+            "path": path,
+            "episodes": num_episodes,
+            "controllers": list(controllers),
+            "compile_s": compile_s,
+            "median_s": median,
+            "times_s": times,
+            "steps_run": steps_run[path] // len(controllers),
+            "steps_stepped": steps_run[path] * num_episodes,
+            "steps_alive": steps_alive,
+            "outcomes_agree": agree[path],
+        }
+        for path, (compile_s, median, times, _) in timed.items()
+    ]
 
 
 def main(argv: Sequence[str] | None = None) -> list[dict]:
@@ -137,6 +191,9 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
     parser.add_argument(
         "--seed", type=int, default=12345, help="evaluation key (the CLI's eval_seed)"
     )
+    parser.add_argument(
+        "--agents", type=int, default=0, help="random actors added to the controllers (default 0)"
+    )
     args, argv = record.parse_benchmark_args(parser, argv)
     device = jax.devices()[0]
     print(
@@ -145,13 +202,17 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
     )
     rows = []
     for physics in args.physics.split(","):
-        rows += time_backend(physics.strip(), args.episodes, args.repeats, args.seed)
-    header = f"{'physics':8} {'path':13} {'median s':>9} {'steps run':>9} {'stepped':>8} {'alive':>7}  agree"
-    print(header)
+        rows += time_backend(physics.strip(), args.episodes, args.repeats, args.seed, args.agents)
+    print(f"controllers: {', '.join(rows[0]['controllers'])}")
+    print(
+        f"{'physics':8} {'path':14} {'compile s':>9} {'median s':>9} {'steps run':>9} "
+        f"{'stepped':>8} {'alive':>7}  agree"
+    )
     for row in rows:
         print(
-            f"{row['physics']:8} {row['path']:13} {row['median_s']:9.3f} {row['steps_run']:9d} "
-            f"{row['steps_stepped']:8d} {row['steps_alive']:7d}  {row['outcomes_agree']}"
+            f"{row['physics']:8} {row['path']:14} {row['compile_s']:9.2f} {row['median_s']:9.3f} "
+            f"{row['steps_run']:9d} {row['steps_stepped']:8d} {row['steps_alive']:7d}  "
+            f"{row['outcomes_agree']}"
         )
     record.write_rows("evaluate_time", rows, argv, root=args.results_dir)
     return rows

@@ -196,7 +196,8 @@ def update(state: LearnerState, batch: Batch, key: jax.Array) -> tuple[LearnerSt
         preactivation = actor.apply(actor_params, batch.obs, preactivation=True)
         q_new = make_critic(structure).apply(first_critic, batch.obs, jnp.tanh(preactivation))
         penalty = jnp.mean(jnp.sum(jnp.square(preactivation), axis=-1))
-        return -jnp.mean(q_new) + hp.preactivation_penalty * penalty, -jnp.mean(q_new)
+        q_loss = -jnp.mean(q_new)  # the reported actor loss: Algorithm 1's, without the penalty
+        return q_loss + hp.preactivation_penalty * penalty, q_loss
 
     (_, actor_loss), actor_grads = jax.value_and_grad(actor_loss_fn, has_aux=True)(
         state.actor_params

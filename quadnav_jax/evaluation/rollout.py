@@ -103,9 +103,11 @@ def rollout(
     act_keys: jax.Array,
     max_steps: int,
     record: Sequence[str] = (),
+    controller_state=None,
 ) -> Rollout:
     """Fly the batch of episodes `states` ([N]) with `controller`, at most `max_steps` control
-    steps, stopping once all have ended; `act_keys` ([N]) are split into one key per step."""
+    steps, stopping once all have ended; `act_keys` ([N]) are split into one key per step.
+    `controller_state` ([N]) replaces the controller's own `init_state` of each episode."""
     unknown = sorted(set(record) - set(RECORDABLE))
     if unknown:
         raise ValueError(f"cannot record {unknown}; recordable fields: {list(RECORDABLE)}")
@@ -161,7 +163,9 @@ def rollout(
     init = (
         jnp.zeros((), jnp.int32),
         states,
-        jax.vmap(controller.init_state)(states.obs),
+        jax.vmap(controller.init_state)(states.obs)
+        if controller_state is None
+        else controller_state,
         jnp.zeros(num_episodes, bool),
         jnp.zeros(num_episodes),
         jnp.zeros(num_episodes, jnp.int32),
@@ -265,7 +269,8 @@ class EpisodeBatch:
     alive: jnp.ndarray  # [N, T] 1 while the step belonged to the episode
 
 
-def _episode_batch(result: Rollout) -> EpisodeBatch:
+def episode_batch(result: Rollout) -> EpisodeBatch:
+    """What the evaluator keeps of a rollout recorded with EVALUATION_RECORD."""
     records = result.records
     return EpisodeBatch(
         success=result.success,
@@ -279,25 +284,58 @@ def _episode_batch(result: Rollout) -> EpisodeBatch:
     )
 
 
+def one_controller_per_row(controllers: Sequence[Controller]) -> Controller:
+    """One controller for a batch whose rows belong to different controllers: its state is (the
+    row's controller index, every controller's state), and its params every controller's params.
+    Every controller acts on every row and the row keeps the action and state of its own, which
+    costs little beside the physics step and gives one env step to compile instead of one per
+    controller. Its `init_state` is not defined (the caller knows each row's index)."""
+
+    def init_state(obs):
+        raise NotImplementedError("give rollout(controller_state=(index, states)) instead")
+
+    def act(params, obs, state, key):
+        index, states = state
+        outputs = [c.act(p, obs, s, key) for c, p, s in zip(controllers, params, states)]
+        action = jnp.stack([a for a, _ in outputs])[index]
+        return action, (index, tuple(s for _, s in outputs))
+
+    return Controller(params=None, init_state=init_state, act=act)
+
+
 @functools.partial(jax.jit, static_argnames=("env", "controllers", "num_episodes", "num_steps"))
-def _evaluate(env, controllers, params, key, num_episodes, num_steps):
+def evaluation_program(env, controllers, params, key, num_episodes, num_steps):
+    """The jitted program behind `evaluate_controllers`: `controllers` are (name, Controller
+    without params) pairs, static; `params` their parameters, traced."""
     keys = episode_keys(key, num_episodes)
     # The same reset keys for every controller: identical initial states, goals and model noise.
     states = jax.vmap(env.reset)(keys.reset)
-    results = {}
-    for (name, controller), controller_params in zip(controllers, params):
-        results[name] = _episode_batch(
-            rollout(
-                env,
-                controller,
-                controller_params,
-                states,
-                keys.act,
-                num_steps,
-                record=EVALUATION_RECORD,
-            )
-        )
-    return results
+    if len(controllers) == 1:
+        [(name, controller)] = controllers
+        flown = rollout(env, controller, params[0], states, keys.act, num_steps, EVALUATION_RECORD)
+        return {name: episode_batch(flown)}
+    # Every controller in one rollout of C x N rows (row c N + n: controller c, episode n): the
+    # env step is traced and compiled once, not once per controller. A row that has ended is
+    # frozen, so each episode's records are those it would have flown alone.
+    count = len(controllers)
+    rows = jax.tree.map(lambda x: jnp.concatenate([x] * count), states)
+    index = jnp.repeat(jnp.arange(count), num_episodes)
+    controller_states = tuple(jax.vmap(c.init_state)(rows.obs) for _, c in controllers)
+    flown = rollout(
+        env,
+        one_controller_per_row([c for _, c in controllers]),
+        tuple(params),
+        rows,
+        jnp.concatenate([keys.act] * count),
+        num_steps,
+        EVALUATION_RECORD,
+        controller_state=(index, controller_states),
+    )
+    batch = episode_batch(flown)
+    return {
+        name: jax.tree.map(lambda x, c=c: x[c * num_episodes : (c + 1) * num_episodes], batch)
+        for c, (name, _) in enumerate(controllers)
+    }
 
 
 def evaluate_controllers(
@@ -307,11 +345,12 @@ def evaluate_controllers(
     num_episodes: int = 100,
     num_steps: int | None = None,
 ) -> dict[str, EpisodeBatch]:
-    """Run `num_episodes` episodes of every controller on the same episodes, in one jitted call."""
+    """Run `num_episodes` episodes of every controller on the same episodes, in one jitted call
+    and one rollout of all of them."""
     if num_episodes <= 0:
         raise ValueError(f"num_episodes={num_episodes} must be positive")
     num_steps = num_steps or env.config.max_episode_steps
     # Functions are static (hashed by identity); parameters are traced, so new weights never retrace.
     static = tuple((name, c._replace(params=None)) for name, c in controllers.items())
     params = tuple(c.params for c in controllers.values())
-    return _evaluate(env, static, params, key, num_episodes, num_steps)
+    return evaluation_program(env, static, params, key, num_episodes, num_steps)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from quadnav_jax.agents.policy import make_observation_adapter
-from quadnav_jax.cli import compose_run_config
+from quadnav_jax.cli import compose_run_config, config_groups
 from quadnav_jax.config import AgentConfig, ConfigError, EnvConfig, RunConfig
 from quadnav_jax.envs import QuadNavEnv
 
@@ -53,3 +53,16 @@ def test_preset_paper_is_table_1_whatever_the_experiment_sets(experiment):
     assert (paper.total_env_steps, paper.total_episodes, paper.batch_size) == (0, 2500, 32)
     assert paper.buffer_size == 5000 and paper.num_envs == 1
     assert RunConfig().env.observation == "eq1"
+
+
+def test_preset_paper_gives_every_experiment_the_same_learner():
+    """Whatever an experiment sets of the learner (goal A's 2 x 64 networks and pre-tanh penalty,
+    the sparse tasks' noise), preset=paper replaces it: every experiment gets Table 1's learner,
+    3 x 64 networks and Algorithm 1's actor loss."""
+    paper = compose_run_config(["preset=paper"]).agent
+    assert paper.actor_hidden_sizes == paper.critic_hidden_sizes == (64, 64, 64)
+    assert paper.preactivation_penalty == 0.0
+    for experiment in config_groups()["experiment"]:
+        assert compose_run_config([f"experiment={experiment}", "preset=paper"]).agent == paper
+    goal_a = compose_run_config(["experiment=goalA"]).agent
+    assert goal_a.actor_hidden_sizes == (64, 64) and goal_a.preactivation_penalty > 0
