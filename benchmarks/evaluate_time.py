@@ -14,7 +14,10 @@ backend, in one run, so before and after print side by side:
 
 `compile_s` is `lower().compile()` of the jitted call (what a cold process pays once);
 `median_s` the median wall time of `--repeats` calls after a warm-up, with
-`jax.block_until_ready`. `steps_run` is the control steps the loops ran; `steps_alive` the
+`jax.block_until_ready`. `agree`: fixed_length and until_done against each other (battery used
+within 0.01 per episode); per_controller against until_done bit for bit, and where not, the
+largest difference of an episode's battery used and whether every success is the same.
+`steps_run` is the control steps the loops ran; `steps_alive` the
 control steps that belonged to an episode, summed over episodes and controllers. `--agents N`
 adds N randomly initialised actors of goal A's networks, as the final comparison adds the best
 and the final actor.
@@ -30,6 +33,7 @@ from collections.abc import Sequence
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from benchmarks import record
 from quadnav_jax.agents import Actor
@@ -91,15 +95,17 @@ def _per_controller_evaluate(env, controllers, params, key, num_episodes: int, n
 
 
 def _compile_and_time(jitted, args, repeats: int) -> tuple[float, float, list[float], object]:
-    """(compile s, median run s, run times, the first call's output) of `jitted(*args)`."""
+    """(compile s, median run s, run times, the first call's output) of `jitted(*args)`, whose
+    arguments 0, 1, 4 and 5 are static (the compiled program takes the other two)."""
     start = time.perf_counter()
     compiled = jitted.lower(*args).compile()
     compile_s = time.perf_counter() - start
-    out = jax.device_get(jax.block_until_ready(compiled(*args)))  # warm-up: not counted
+    traced = (args[2], args[3])  # the controllers' params and the key
+    out = jax.device_get(jax.block_until_ready(compiled(*traced)))  # warm-up: not counted
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
-        jax.block_until_ready(compiled(*args))
+        jax.block_until_ready(compiled(*traced))
         times.append(time.perf_counter() - start)
     return compile_s, statistics.median(times), times, out
 
@@ -135,22 +141,28 @@ def time_backend(
     fixed = timed["fixed_length"][3]
     steps_alive = int(sum(int(batch.length.sum()) for batch in new.values()))
     longest = {n: int(batch.length.max()) for n, batch in new.items()}
+    # Same episodes, same outcomes: the early stop only skips steps of ended episodes.
     agree = {
-        # Same episodes, same outcomes: the early stop only skips steps of ended episodes.
-        "fixed_length": all(
+        path: all(
             abs(float(fixed[n][0].sum()) - float(new[n].battery_used.sum())) < 1e-2 * num_episodes
             for n in controllers
-        ),
-        # One rollout for all or one each: the very same bits.
-        "per_controller": all(
-            all(
-                (getattr(per_controller[n], f) == getattr(new[n], f)).all()
-                for f in new[n].__dataclass_fields__
-            )
-            for n in controllers
-        ),
-        "until_done": True,
+        )
+        for path in ("fixed_length", "until_done")
     }
+    # One rollout for all or one each: the same episodes. With rigid physics the same bits (NaN
+    # where eq. 3 has no power); MJX's kernels may round differently at another batch size.
+    agree["per_controller"] = all(
+        np.array_equal(getattr(per_controller[n], f), getattr(new[n], f), equal_nan=True)
+        for n in controllers
+        for f in new[n].__dataclass_fields__
+    )
+    battery_difference = max(
+        float(np.max(np.abs(per_controller[n].battery_used - new[n].battery_used)))
+        for n in controllers
+    )
+    same_successes = all(
+        np.array_equal(per_controller[n].success, new[n].success) for n in controllers
+    )
     steps_run = {
         "fixed_length": num_steps * len(controllers),
         "per_controller": sum(longest.values()),
@@ -169,6 +181,13 @@ def time_backend(
             "steps_stepped": steps_run[path] * num_episodes,
             "steps_alive": steps_alive,
             "outcomes_agree": agree[path],
+            # Against the one-rollout path (per_controller only): the largest difference of an
+            # episode's battery used, and whether every episode's success is the same.
+            **(
+                {"battery_max_difference": battery_difference, "same_successes": same_successes}
+                if path == "per_controller"
+                else {}
+            ),
         }
         for path, (compile_s, median, times, _) in timed.items()
     ]
@@ -213,6 +232,12 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
             f"{row['physics']:8} {row['path']:14} {row['compile_s']:9.2f} {row['median_s']:9.3f} "
             f"{row['steps_run']:9d} {row['steps_stepped']:8d} {row['steps_alive']:7d}  "
             f"{row['outcomes_agree']}"
+            + (
+                f" (bits; else battery within {row['battery_max_difference']:.1e}, "
+                f"same successes: {row['same_successes']})"
+                if "same_successes" in row
+                else ""
+            )
         )
     record.write_rows("evaluate_time", rows, argv, root=args.results_dir)
     return rows

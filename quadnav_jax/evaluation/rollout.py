@@ -1,7 +1,8 @@
 """The one rollout: a batch of episodes of one controller, run until every episode has ended.
 
 `rollout` is what the evaluator (`evaluate_controllers`), the periodic evaluation of training
-(`run_episodes_until_done`) and the video recorder all call. It is a `lax.while_loop` over control
+(`run_episodes_until_done`) and the video recorder all call; the evaluator flies all its
+controllers in one rollout, each row with its own (`one_controller_per_row`). It is a `lax.while_loop` over control
 steps that stops once the last episode of the batch has ended (a 40-step goal-A flight does not
 pay for the 150-step time limit); finished episodes are frozen while the others fly on. Per-step
 fields are recorded only where the caller asks for them (`record=`), into fixed-length buffers of
@@ -315,8 +316,11 @@ def evaluation_program(env, controllers, params, key, num_episodes, num_steps):
         flown = rollout(env, controller, params[0], states, keys.act, num_steps, EVALUATION_RECORD)
         return {name: episode_batch(flown)}
     # Every controller in one rollout of C x N rows (row c N + n: controller c, episode n): the
-    # env step is traced and compiled once, not once per controller. A row that has ended is
-    # frozen, so each episode's records are those it would have flown alone.
+    # env step is traced and compiled once, not once per controller (MJX on a 2-core CPU: 18.5 s
+    # of compile instead of 42.0 s for 5 controllers, benchmarks/evaluate_time.py). A row that
+    # has ended is frozen, so each episode is the one it would fly alone: bit for bit with rigid
+    # physics (tests/evaluation/test_one_rollout.py); MJX's kernels round differently at another
+    # batch size, by float32 rounding (the benchmark prints the largest battery difference).
     count = len(controllers)
     rows = jax.tree.map(lambda x: jnp.concatenate([x] * count), states)
     index = jnp.repeat(jnp.arange(count), num_episodes)

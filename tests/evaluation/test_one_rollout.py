@@ -1,6 +1,6 @@
-"""`evaluate_controllers` flies every controller in one rollout of all their episodes: each
-controller's episodes must be exactly those it flies alone (the one-controller call, a rollout
-of its own), and the env step must be traced once, not once per controller."""
+"""`evaluate_controllers` flies every controller in one rollout of all their episodes: with rigid
+physics each controller's episodes must be bit for bit those it flies alone (the one-controller
+call, a rollout of its own), and the env step must be traced once, not once per controller."""
 
 from __future__ import annotations
 
