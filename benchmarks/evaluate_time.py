@@ -193,6 +193,18 @@ def time_backend(
     ]
 
 
+def _difference(row: dict) -> str:
+    """How far the per_controller row's episodes are from until_done's, where not bit for bit."""
+    if "same_successes" not in row:
+        return ""
+    if row["outcomes_agree"]:
+        return " (bit for bit)"
+    return (
+        f" (battery used within {row['battery_max_difference']:.1e} per episode, "
+        f"same successes: {row['same_successes']})"
+    )
+
+
 def main(argv: Sequence[str] | None = None) -> list[dict]:
     """Time both rollouts on each backend; print a table and return its rows."""
     parser = record.benchmark_parser(
@@ -231,13 +243,7 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
         print(
             f"{row['physics']:8} {row['path']:14} {row['compile_s']:9.2f} {row['median_s']:9.3f} "
             f"{row['steps_run']:9d} {row['steps_stepped']:8d} {row['steps_alive']:7d}  "
-            f"{row['outcomes_agree']}"
-            + (
-                f" (bits; else battery within {row['battery_max_difference']:.1e}, "
-                f"same successes: {row['same_successes']})"
-                if "same_successes" in row
-                else ""
-            )
+            f"{row['outcomes_agree']}{_difference(row)}"
         )
     record.write_rows("evaluate_time", rows, argv, root=args.results_dir)
     return rows

@@ -316,8 +316,8 @@ def evaluation_program(env, controllers, params, key, num_episodes, num_steps):
         flown = rollout(env, controller, params[0], states, keys.act, num_steps, EVALUATION_RECORD)
         return {name: episode_batch(flown)}
     # Every controller in one rollout of C x N rows (row c N + n: controller c, episode n): the
-    # env step is traced and compiled once, not once per controller (MJX on a 2-core CPU: 18.5 s
-    # of compile instead of 42.0 s for 5 controllers, benchmarks/evaluate_time.py). A row that
+    # env step is traced and compiled once, not once per controller (MJX on a 2-core CPU: 12.5 s
+    # of compile instead of 25.6 s for 5 controllers, benchmarks/evaluate_time.py). A row that
     # has ended is frozen, so each episode is the one it would fly alone: bit for bit with rigid
     # physics (tests/evaluation/test_one_rollout.py); MJX's kernels round differently at another
     # batch size, by float32 rounding (the benchmark prints the largest battery difference).
