@@ -2,12 +2,13 @@
 
 `rollout` is what the evaluator (`evaluate_controllers`), the periodic evaluation of training
 (`run_episodes_until_done`) and the video recorder all call; the evaluator flies all its
-controllers in one rollout, each row with its own (`one_controller_per_row`). It is a `lax.while_loop` over control
-steps that stops once the last episode of the batch has ended (a 40-step goal-A flight does not
-pay for the 150-step time limit); finished episodes are frozen while the others fly on. Per-step
-fields are recorded only where the caller asks for them (`record=`), into fixed-length buffers of
-`max_steps` rows; rows after the loop stopped repeat the frozen state (events such as the reward
-read 0 there, as they do after an episode's own end).
+controllers in one rollout, each row with its own (`one_controller_per_row`). It is a
+`lax.while_loop` over control steps that stops once the last episode of the batch has ended (a
+40-step goal-A flight does not pay for the 150-step time limit); finished episodes are frozen
+while the others fly on. Per-step fields are recorded only where the caller asks for them
+(`record=`), into fixed-length buffers of `max_steps` rows; rows after the loop stopped repeat
+the frozen state (events such as the reward read 0 there, as they do after an episode's own
+end).
 
 `episode_keys` is the one derivation of the reset and action keys of episode i from an
 evaluation key: an evaluation, a training evaluation and a video of the same key and episode
