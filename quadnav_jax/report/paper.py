@@ -31,15 +31,40 @@ def paper_results() -> dict[str, Any]:
     return _load_yaml((resources.files("quadnav_jax.report") / "paper_results.yaml").read_text())
 
 
+def _merged(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """`over` on top of `base`, nested mappings merged key by key (as hydra merges a file on the
+    configs of its defaults list)."""
+    merged = dict(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            value = _merged(merged[key], value)
+        merged[key] = value
+    return merged
+
+
 def experiment_configs() -> dict[str, dict[str, Any]]:
-    """{experiment name: its config file's contents}: the paper's in its order of sections, then
-    the others by name."""
+    """{experiment name: its config file's contents, on top of the experiment files its
+    `defaults` list names (goalA_nobattery is goalA's file and its own)}: the paper's in its order
+    of sections, then the others by name."""
     folder = resources.files("quadnav_jax") / "experiments" / "experiment"
+    files = {
+        entry.name[: -len(".yaml")]: _load_yaml(entry.read_text())
+        for entry in folder.iterdir()
+        if entry.name.endswith(".yaml")
+    }
+
+    def resolved(stem: str) -> dict[str, Any]:
+        data = files[stem]
+        merged: dict[str, Any] = {}
+        for parent in data.get("defaults") or ():
+            if isinstance(parent, str) and parent in files:
+                merged = _merged(merged, resolved(parent))
+        return _merged(merged, {k: v for k, v in data.items() if k != "defaults"})
+
     configs = {}
-    for entry in folder.iterdir():
-        if entry.name.endswith(".yaml"):
-            data = _load_yaml(entry.read_text())
-            configs[str(data.get("name") or entry.name[: -len(".yaml")])] = data
+    for stem in files:
+        data = resolved(stem)
+        configs[str(data.get("name") or stem)] = data
     in_paper = [name for name in PAPER["experiments"] if name in configs]
     return {name: configs[name] for name in in_paper + sorted(set(configs) - set(in_paper))}
 

@@ -13,6 +13,7 @@ from quadnav_jax.agents.policy import make_observation_adapter
 from quadnav_jax.cli import compose_run_config, config_groups
 from quadnav_jax.config import AgentConfig, ConfigError, EnvConfig, RunConfig
 from quadnav_jax.envs import QuadNavEnv
+from quadnav_jax.report.paper import experiment_configs
 
 EQ1 = EnvConfig(physics="rigid", goals=((-10.0, 10.0, 3.0), (5.0, -10.0, 2.0)))
 RELATIVE = dataclasses.replace(EQ1, observation="relative")
@@ -66,3 +67,20 @@ def test_preset_paper_gives_every_experiment_the_same_learner():
         assert compose_run_config([f"experiment={experiment}", "preset=paper"]).agent == paper
     goal_a = compose_run_config(["experiment=goalA"]).agent
     assert goal_a.actor_hidden_sizes == (64, 64) and goal_a.preactivation_penalty > 0
+
+
+def test_goal_a_without_the_battery_is_goal_a_but_for_the_battery():
+    """Section 4.2's comparison changes one thing: goalA_nobattery composes goalA's file (goal,
+    networks, pre-tanh penalty) and differs from it only in the battery's three roles and in what
+    its learner observes (goal - position, a layer-normed critic); the report's reading of the
+    experiment files sees goalA's goal there too."""
+    goal_a = compose_run_config(["experiment=goalA"])
+    nobattery = compose_run_config(["experiment=goalA_nobattery"])
+    changed = {"observe_battery", "battery_terminal", "battery_in_reward", "observation"}
+    env_a, env_n = dataclasses.asdict(goal_a.env), dataclasses.asdict(nobattery.env)
+    assert {k for k in env_a if env_a[k] != env_n[k]} == changed
+    assert dataclasses.replace(nobattery.agent, critic_layer_norm=False) == goal_a.agent
+    assert nobattery.agent.critic_layer_norm
+    reported = experiment_configs()["goalA_nobattery"]
+    assert reported["env"]["goals"] == experiment_configs()["goalA"]["env"]["goals"]
+    assert reported["agent"]["actor_hidden_sizes"] == list(goal_a.agent.actor_hidden_sizes)

@@ -5,8 +5,8 @@ env:
   goals: [[-10.0, 10.0, 3.0]]
 # Networks of 2 x 64 and a small pre-tanh penalty on the actor: a third of 2 x 128's compute per
 # update, and over rigid-physics CPU seeds 0-9 every best actor and 9 final actors of 10 solve,
-# against 8 with 2 x 128 and no penalty (BENCHMARKS.md, "Findings"). goalA_nobattery sets the same,
-# so the battery comparison of section 4.2 changes one thing. preset=paper restores Table 1's.
+# against 8 with 2 x 128 and no penalty (BENCHMARKS.md, "Findings"). goalA_nobattery composes this
+# file, so the battery comparison of section 4.2 changes one thing. preset=paper restores Table 1's.
 agent:
   actor_hidden_sizes: [64, 64]
   critic_hidden_sizes: [64, 64]

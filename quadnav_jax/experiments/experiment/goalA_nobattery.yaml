@@ -1,9 +1,12 @@
 # @package _global_
 # Section 4.2: goal A without the battery constraint: battery neither observed, nor terminal, nor
-# in the reward; it is still measured, so battery used is comparable.
+# in the reward; it is still measured, so battery used is comparable. Everything else is goalA's
+# (its goal and its learner), so the paper's battery comparison changes one thing.
+defaults:
+  - goalA
+  - _self_
 name: goalA_nobattery
 env:
-  goals: [[-10.0, 10.0, 3.0]]
   observe_battery: false
   battery_terminal: false
   battery_in_reward: false
@@ -15,6 +18,3 @@ env:
   observation: relative
 agent:
   critic_layer_norm: true
-  actor_hidden_sizes: [64, 64]
-  critic_hidden_sizes: [64, 64]
-  preactivation_penalty: 0.001
