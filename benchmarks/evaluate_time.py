@@ -142,13 +142,11 @@ def time_backend(
     steps_alive = int(sum(int(batch.length.sum()) for batch in new.values()))
     longest = {n: int(batch.length.max()) for n, batch in new.items()}
     # Same episodes, same outcomes: the early stop only skips steps of ended episodes.
-    agree = {
-        path: all(
-            abs(float(fixed[n][0].sum()) - float(new[n].battery_used.sum())) < 1e-2 * num_episodes
-            for n in controllers
-        )
-        for path in ("fixed_length", "until_done")
-    }
+    early_stop_agrees = all(
+        abs(float(fixed[n][0].sum()) - float(new[n].battery_used.sum())) < 1e-2 * num_episodes
+        for n in controllers
+    )
+    agree = {"fixed_length": early_stop_agrees, "until_done": early_stop_agrees}
     # One rollout for all or one each: the same episodes. With rigid physics the same bits (NaN
     # where eq. 3 has no power); MJX's kernels may round differently at another batch size.
     agree["per_controller"] = all(
