@@ -32,7 +32,7 @@ import jax
 import jax.numpy as jnp
 
 from quadnav_jax.agents.policy import make_observation_adapter, make_policy_controller
-from quadnav_jax.config import ConfigError, RunConfig, replace, run_config_from_dict
+from quadnav_jax.config import ConfigError, EnvConfig, RunConfig, replace, run_config_from_dict
 from quadnav_jax.control.base import Controller
 from quadnav_jax.control.baselines import (
     PID1,
@@ -58,6 +58,7 @@ __all__ = [
     "make_observation_adapter",
     "make_policy_controller",
     "pid_tuned_path",
+    "policy_controller",
 ]
 
 AGENT_FINAL = "agent_final"
@@ -162,12 +163,19 @@ def _learned(name: str, run_config: RunConfig, env: QuadNavEnv) -> Controller:
     if not Path(run_dir).exists():
         raise FileNotFoundError(f"controller '{name}': run directory {run_dir} does not exist")
     actor_params, agent_run_config = _load_policy(run_dir, which)
-    controller = make_policy_controller(actor_params, agent_run_config.env, env)
+    return policy_controller(actor_params, agent_run_config.env, env)
+
+
+def policy_controller(actor_params: Any, agent_config: EnvConfig, env: QuadNavEnv) -> Controller:
+    """The deterministic actor `actor_params` (arrays, or `jax.ShapeDtypeStruct`s for a compile
+    ahead of training's end) trained on `agent_config`, flying `env`: every actor of one
+    architecture and training env gets the same functions, so one compiled evaluation serves all."""
     architecture = (
         jax.tree_util.tree_structure(actor_params),
         tuple(leaf.shape for leaf in jax.tree_util.tree_leaves(actor_params)),
     )
-    return _reuse_functions(env, ("policy", agent_run_config.env, architecture), controller)
+    controller = make_policy_controller(actor_params, agent_config, env)
+    return _reuse_functions(env, ("policy", agent_config, architecture), controller)
 
 
 def build_controller(

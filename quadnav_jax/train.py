@@ -169,26 +169,70 @@ def _device_summary() -> str:
     return f"{jax.device_count()} x {device.platform}: {getattr(device, 'device_kind', device.platform)}"
 
 
+def comparison_names(config: RunConfig, final_actor: bool) -> list[str]:
+    """The controllers of a run's final comparison: the paper's baselines the config names, the
+    best actor, the final one (`final_actor`: the run saved it) and the no-battery agent."""
+    # Start-up time: the registry (checkpoints, the differentiable tools) loads only at the end.
+    from quadnav_jax.controller_registry import AGENT_FINAL
+
+    names = [c for c in ("pid1", "pid2", "straight_line") if c in config.controllers] + ["agent"]
+    if final_actor:
+        names.append(AGENT_FINAL)  # the registry gives it the best actor's compiled functions
+    if config.nobattery_run:
+        names.append("nobattery")
+    return names
+
+
 def final_comparison(config: RunConfig, run_dir: Path, env=None) -> dict[str, Any]:
     """The best actor (`agent`) and the final one (`agent_final`, where the run saved it) vs
     PID1, PID2, straight line (and the no-battery agent) on identical episodes."""
     # Start-up time: the evaluation entry point loads only for the final comparison.
-    from quadnav_jax.controller_registry import AGENT_FINAL
     from quadnav_jax.envs import QuadNavEnv
     from quadnav_jax.evaluate import evaluate_run_config, format_table
     from quadnav_jax.training import checkpoint
 
-    names = [c for c in ("pid1", "pid2", "straight_line") if c in config.controllers] + ["agent"]
-    if checkpoint.has_actor(run_dir, "final"):
-        names.append(AGENT_FINAL)  # the registry gives it the best actor's compiled functions
-    if config.nobattery_run:
-        names.append("nobattery")
+    names = comparison_names(config, checkpoint.has_actor(run_dir, "final"))
     eval_config = replace(config, agent_run=str(run_dir), controllers=tuple(names))
     report = evaluate_run_config(
         eval_config, out_dir=run_dir, json_name="final_eval.json", env=env or QuadNavEnv(config.env)
     )
     print(format_table(report))
     return report
+
+
+def compile_final_comparison(config: RunConfig) -> tuple[Any, Any]:
+    """The env of `final_comparison(config, run_dir, env)` and its program, compiled from the
+    actor's shapes (the actors do not exist yet): (env, the compile job that ran, or None where
+    a controller cannot be built yet; the final comparison then says why). Training runs this on
+    its compile thread after its own programs (`train_single(compile_after=)`): on the 2-core CPU
+    the MJX comparison's compile (about 10 s) then overlaps the training blocks instead of
+    following the solve."""
+    # Start-up time: the registry, the env and the evaluator load on the compile thread.
+    from quadnav_jax.controller_registry import (
+        LEARNED_CONTROLLERS,
+        build_controller,
+        policy_controller,
+    )
+    from quadnav_jax.envs import QuadNavEnv
+    from quadnav_jax.evaluation import compile_evaluation_ahead
+    from quadnav_jax.training.checkpoint import abstract_actor
+
+    env = QuadNavEnv(config.env)
+    actor_spec = abstract_actor(config)
+    controllers = {}
+    for name in comparison_names(config, final_actor=True):
+        if LEARNED_CONTROLLERS.get(name, ("",))[0] == "agent_run":  # this run's actors
+            controllers[name] = policy_controller(actor_spec, config.env, env)
+        else:
+            try:
+                controllers[name] = build_controller(name, config, env)
+            except (ConfigError, OSError):
+                return env, None
+    compile_job = compile_evaluation_ahead(
+        env, controllers, jax.random.PRNGKey(config.eval_seed), config.final_eval_episodes
+    )
+    compile_job()
+    return env, compile_job
 
 
 def held_out_success(report: dict[str, Any]) -> dict[str, float | None]:
@@ -242,6 +286,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
 def _train(config: RunConfig, run_dir: Path) -> dict[str, Any]:
     """Train, compare with the baselines, write summary.json and the curve (under the lock)."""
     # Start-up time: the training modules load after the accelerator was asked to come up.
+    from quadnav_jax.evaluation.late_job import LateJob
     from quadnav_jax.training import checkpoint
     from quadnav_jax.training.driver import train_single
     from quadnav_jax.training.seeds import train_seeds
@@ -263,17 +308,21 @@ def _train(config: RunConfig, run_dir: Path) -> dict[str, Any]:
         result["final_eval"] = {str(k): v for k, v in reports.items()}
         result["held_out_success"] = {str(k): held_out_success(v) for k, v in reports.items()}
     else:
-        result = train_single(
-            config, run_dir, PROCESS_START
-        )  # writes config.json once its state exists
+        # The final comparison is prepared on training's compile thread, if it gets there first.
+        ahead = LateJob(lambda: compile_final_comparison(config), "preparing the final comparison")
+        # Writes config.json once its state exists.
+        result = train_single(config, run_dir, PROCESS_START, compile_after=ahead)
         if result["status"] == "interrupted":
             print(
                 f"interrupted: checkpoint saved in {run_dir}; continue with resume=true run_dir={run_dir}"
             )
             checkpoint.write_json(run_dir / "summary.json", result)
             raise SystemExit(128 + int(result["signal"]))
-        result["final_eval"] = final_comparison(config, run_dir)
+        env, compiled = ahead.result() or (None, None)
+        result["final_eval"] = final_comparison(config, run_dir, env)
         result["held_out_success"] = held_out_success(result["final_eval"])
+        # Whether the final comparison ran the program compiled while training ran.
+        result["final_comparison_compiled_ahead"] = bool(compiled and compiled.served)
     result["wall_s"] = time.time() - PROCESS_START
     checkpoint.write_json(run_dir / "summary.json", result)
     _plot_curve(run_dir, result)

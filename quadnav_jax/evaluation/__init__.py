@@ -12,9 +12,11 @@ from quadnav_jax.evaluation.metrics import (
     wilson_interval,
 )
 from quadnav_jax.evaluation.rollout import (
+    AheadCompile,
     EpisodeBatch,
     EpisodeKeys,
     Rollout,
+    compile_evaluation_ahead,
     episode_keys,
     evaluate_controllers,
     rollout,
@@ -22,11 +24,13 @@ from quadnav_jax.evaluation.rollout import (
 )
 
 __all__ = [
+    "AheadCompile",
     "EpisodeBatch",
     "EpisodeKeys",
     "Interval",
     "Rollout",
     "bootstrap_ci",
+    "compile_evaluation_ahead",
     "episode_keys",
     "evaluate_controllers",
     "load_json",

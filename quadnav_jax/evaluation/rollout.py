@@ -18,17 +18,20 @@ count fly the very same episodes.
 from __future__ import annotations
 
 import functools
+import weakref
 from collections.abc import Callable, Mapping, Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from flax import struct
 
 from quadnav_jax.control.base import Controller
 from quadnav_jax.envs.base import State
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
 from quadnav_jax.envs.terminations import SUCCESS
+from quadnav_jax.evaluation.late_job import LateJob
 
 
 class EpisodeKeys(NamedTuple):
@@ -343,6 +346,72 @@ def evaluation_program(env, controllers, params, key, num_episodes, num_steps):
     }
 
 
+def _program_arguments(
+    controllers: Mapping[str, Controller],
+) -> tuple[tuple[tuple[str, Controller], ...], tuple[Any, ...]]:
+    """`evaluation_program`'s static controllers and traced parameters: functions are static
+    (hashed by identity), parameters traced, so new weights never retrace."""
+    static = tuple((name, c._replace(params=None)) for name, c in controllers.items())
+    return static, tuple(c.params for c in controllers.values())
+
+
+def _signature(static, params, key, num_episodes: int, num_steps: int) -> tuple:
+    """What an executable of `evaluation_program` is specific to: the static arguments and the
+    structure, shapes and dtypes of the traced ones (not their values, nor where they live)."""
+    leaves, structure = jax.tree.flatten((params, key))
+    avals = tuple(
+        (tuple(np.shape(x)), np.dtype(getattr(x, "dtype", None) or np.result_type(x)))
+        for x in leaves
+    )
+    return static, structure, avals, num_episodes, num_steps
+
+
+class AheadCompile(LateJob):
+    """An evaluation's compile reserved by `compile_evaluation_ahead`, for a worker thread:
+    `result()` is its executable; `served` counts the evaluations that executable ran."""
+
+    def __init__(self, env: QuadNavEnv, static, params, key, num_episodes: int, num_steps: int):
+        arguments = (env, static, params, key, num_episodes, num_steps)
+        super().__init__(
+            lambda: evaluation_program.lower(*arguments).compile(),
+            "compiling the evaluation ahead",
+        )
+        self.served = 0
+
+
+# Evaluations compiled ahead of their first call, by env and `_signature`. Weak keys: a
+# discarded env frees them.
+_AHEAD: weakref.WeakKeyDictionary[QuadNavEnv, dict[tuple, AheadCompile]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def compile_evaluation_ahead(
+    env: QuadNavEnv,
+    controllers: Mapping[str, Controller],
+    key: jax.Array,
+    num_episodes: int = 100,
+    num_steps: int | None = None,
+) -> AheadCompile:
+    """Reserve the program of a later `evaluate_controllers(env, controllers', key,
+    num_episodes, num_steps)` and return the job that compiles it, for a thread to run while
+    other work goes on (training compiles its final comparison this way). `controllers`' params
+    may be `jax.ShapeDtypeStruct`s: only their shapes and dtypes count, and `controllers'` must
+    have the same functions (the registry gives every controller built for one env the same).
+
+    The later call runs the job's executable, waits for it if the job is compiling, and
+    compiles its own if the job has not started (it is then cancelled) or failed (with a
+    warning). The executable is XLA's compile of the very program `jax.jit` would compile, so
+    its results are a jitted call's; it is kept here rather than in jit's cache because jit
+    also keys its cache on where arguments live (a restored checkpoint's arrays are committed
+    to a device, a freshly built one's are not), and the AOT compile would not be found there."""
+    num_steps = num_steps or env.config.max_episode_steps
+    static, params = _program_arguments(controllers)
+    job = AheadCompile(env, static, params, key, num_episodes, num_steps)
+    _AHEAD.setdefault(env, {})[_signature(static, params, key, num_episodes, num_steps)] = job
+    return job
+
+
 def evaluate_controllers(
     env: QuadNavEnv,
     controllers: Mapping[str, Controller],
@@ -351,11 +420,14 @@ def evaluate_controllers(
     num_steps: int | None = None,
 ) -> dict[str, EpisodeBatch]:
     """Run `num_episodes` episodes of every controller on the same episodes, in one jitted call
-    and one rollout of all of them."""
+    and one rollout of all of them (compiled ahead where `compile_evaluation_ahead` reserved it)."""
     if num_episodes <= 0:
         raise ValueError(f"num_episodes={num_episodes} must be positive")
     num_steps = num_steps or env.config.max_episode_steps
-    # Functions are static (hashed by identity); parameters are traced, so new weights never retrace.
-    static = tuple((name, c._replace(params=None)) for name, c in controllers.items())
-    params = tuple(c.params for c in controllers.values())
+    static, params = _program_arguments(controllers)
+    ahead = _AHEAD.get(env, {}).get(_signature(static, params, key, num_episodes, num_steps))
+    executable = ahead.result() if ahead is not None else None
+    if executable is not None:
+        ahead.served += 1
+        return executable(params, key)
     return evaluation_program(env, static, params, key, num_episodes, num_steps)

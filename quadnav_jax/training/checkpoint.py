@@ -293,7 +293,8 @@ def has_actor(run_dir: str | Path, which: str) -> bool:
     return (Path(run_dir) / _actor_file(which)).is_file()
 
 
-def _abstract_actor(config: RunConfig) -> Any:
+def abstract_actor(config: RunConfig) -> Any:
+    """The shapes and dtypes of a run's actor parameters (`jax.ShapeDtypeStruct`s)."""
     learner = jax.eval_shape(
         lambda key: actor_critic.init(key, config.env.observation_size, 3, config.agent),
         jax.random.PRNGKey(0),
@@ -317,6 +318,6 @@ def load_policy(run_dir: str | Path, which: str = "best") -> tuple[Any, RunConfi
         _verify(_step_dir(manager, step), info["sha256"])
     with _one_message(_step_dir(manager, step)):
         params = manager.restore(
-            step, args=orbax_checkpoint().args.StandardRestore(_abstract_actor(config))
+            step, args=orbax_checkpoint().args.StandardRestore(abstract_actor(config))
         )
     return params, config

@@ -10,6 +10,7 @@ import math
 import signal
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -44,12 +45,17 @@ class _StopFlag:
 
 
 def train_single(
-    config: RunConfig, run_dir: Path, process_start: float | None = None
+    config: RunConfig,
+    run_dir: Path,
+    process_start: float | None = None,
+    compile_after: Callable[[], Any] | None = None,
 ) -> dict[str, Any]:
     """Train one seed: the jitted blocks of `make_train` (iterations, then the evaluation) driven
     from Python, with best-model selection, checkpoints (by iterations and by wall time), resume,
     logs and a progress bar; `process_start` (default: now) is when this process started. The
     run's config.json is written once the state exists (on resume: after the restore succeeded).
+    `compile_after` is a job (a compile of what follows training) for the compile thread, after
+    the run's own programs.
 
     The time to solve counts the run's active time: every process's wall time from its start,
     up to its last checkpoint for the processes before a resume (what a killed process did after
@@ -65,7 +71,7 @@ def train_single(
     hparams = Hyperparams.from_config(
         config.agent
     )  # arguments, not constants: a new tau reuses the programs
-    programs = RunPrograms(config, fns, key, eval_key, hparams)
+    programs = RunPrograms(config, fns, key, eval_key, hparams, compile_after)
     if config.resume:
         carry, loop = checkpoint.restore_latest(run_dir, programs.carry_spec)
         # The command line's values of the traced hyperparameters hold from here on (no recompile).
@@ -232,6 +238,8 @@ def train_single(
         saves.note_failed_writes(error)
         raise
     finally:
+        if status != "solved" and not budget_spent():  # interrupted, or an error on its way out
+            programs.cancel_compile_after()  # not started yet: the process need not wait for it
         bar.close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import concurrent.futures
 import os
+import sys
+import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -61,10 +63,23 @@ def with_finiteness_check(run_iterations: Callable) -> Callable:
     return checked_block
 
 
+def _at_lowest_priority(job: Callable[[], Any]) -> Any:
+    """`job()` with the calling thread at nice 19 (Linux: a thread's own priority; elsewhere, or
+    where not permitted, at the priority it has). The thread stays there: only the compile pool's
+    last job runs it, and an unprivileged thread cannot raise its priority back."""
+    if sys.platform == "linux":
+        try:
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 19)
+        except OSError:
+            pass
+    return job()
+
+
 class RunPrograms:
     """A one-seed run's jitted programs, their compiles started on threads at construction:
     init (not compiled on resume), the checked block of iterations (on the run's devices, with
-    `place` putting a carry there) and the periodic evaluation of the frozen policy."""
+    `place` putting a carry there) and the periodic evaluation of the frozen policy; then the
+    caller's `compile_after` job (the final comparison's compile), while the blocks train."""
 
     def __init__(
         self,
@@ -73,6 +88,7 @@ class RunPrograms:
         key: jax.Array,
         eval_key: jax.Array,
         hparams: Hyperparams,
+        compile_after: Callable[[], Any] | None = None,
     ) -> None:
         self.init = jax.jit(fns.init)
         self.carry_spec = jax.eval_shape(self.init, key, hparams)
@@ -121,7 +137,21 @@ class RunPrograms:
             for name in lowered
         }
         compiling.submit(checkpoint.orbax_checkpoint)  # imported before the first save needs it
+        # Last in the queue: what follows training (the final comparison), compiled while the
+        # blocks train, so that it is ready when training ends; at the lowest CPU priority, so
+        # that it takes only what the blocks leave idle.
+        self._after = (
+            compiling.submit(_at_lowest_priority, compile_after)
+            if compile_after is not None
+            else None
+        )
         compiling.shutdown(wait=False)
+
+    def cancel_compile_after(self) -> None:
+        """Drop the `compile_after` job if it has not started (an interrupted run exits without
+        waiting for a compile it will not use; one under way is waited for at exit)."""
+        if self._after is not None:
+            self._after.cancel()
 
     def _call(self, name: str, jitted: Any, *args: Any) -> Any:
         """Program `name` on `args`: its compile awaited (normally long done), not redone."""

@@ -106,6 +106,10 @@ def test_periodic_evaluation_compiles_once(cli_run):
     assert stderr.count("Compiling jit(finite_parameters)") == 0
     # init runs through its own executable: compiled once too.
     assert stderr.count("Compiling jit(init)") == 1
+    # The final comparison ran the program compiled on the compile thread while training ran,
+    # and nothing compiled it again.
+    assert summary["final_comparison_compiled_ahead"] is True
+    assert stderr.count("Compiling jit(evaluation_program)") == 1
 
 
 def test_saved_run_is_an_evaluate_controller(cli_run, tmp_path):
