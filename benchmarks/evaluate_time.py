@@ -41,13 +41,8 @@ from quadnav_jax.agents.policy import make_policy_controller
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.controller_registry import build_controllers
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
-from quadnav_jax.evaluation.rollout import (
-    EVALUATION_RECORD,
-    episode_batch,
-    episode_keys,
-    evaluation_program,
-    rollout,
-)
+from quadnav_jax.evaluation.evaluator import EVALUATION_RECORD, episode_batch, evaluation_program
+from quadnav_jax.evaluation.rollout import episode_keys, rollout
 
 
 def _fixed_length_evaluate(env, controllers, params, key, num_episodes: int, num_steps: int):

@@ -36,9 +36,9 @@ from quadnav_jax.controller_registry import (
     check_controller_names,
 )
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
+from quadnav_jax.evaluation.evaluator import evaluate_controllers
 from quadnav_jax.evaluation.io import save_json, save_trajectories
 from quadnav_jax.evaluation.metrics import summarize_episodes
-from quadnav_jax.evaluation.rollout import evaluate_controllers
 from quadnav_jax.physics.model import check_env_model
 from quadnav_jax.runtime import configure_xla
 

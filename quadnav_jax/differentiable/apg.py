@@ -43,7 +43,7 @@ from quadnav_jax.config import ConfigError, EnvConfig, RunConfig, to_dict  # noq
 from quadnav_jax.controller_registry import AGENT_FINAL  # noqa: E402
 from quadnav_jax.differentiable.apg_learner import train_apg  # noqa: E402
 from quadnav_jax.envs.quadnav_env import QuadNavEnv  # noqa: E402
-from quadnav_jax.evaluation.rollout import evaluate_controllers  # noqa: E402
+from quadnav_jax.evaluation.evaluator import evaluate_controllers  # noqa: E402
 from quadnav_jax.physics.model import check_env_model
 from quadnav_jax.runtime import configure_xla  # noqa: E402
 

@@ -36,8 +36,8 @@ from quadnav_jax.differentiable.rollout import (
     make_objective,
 )
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
+from quadnav_jax.evaluation.evaluator import evaluate_controllers
 from quadnav_jax.evaluation.io import save_json
-from quadnav_jax.evaluation.rollout import evaluate_controllers
 from quadnav_jax.physics.model import check_env_model
 from quadnav_jax.runtime import configure_xla
 

@@ -4,6 +4,12 @@ Controllers are built by name in `quadnav_jax.controller_registry` (it loads tra
 it sits above this package).
 """
 
+from quadnav_jax.evaluation.evaluator import (
+    AheadCompile,
+    EpisodeBatch,
+    compile_evaluation_ahead,
+    evaluate_controllers,
+)
 from quadnav_jax.evaluation.io import load_json, load_trajectories, save_json, save_trajectories
 from quadnav_jax.evaluation.metrics import (
     Interval,
@@ -12,13 +18,9 @@ from quadnav_jax.evaluation.metrics import (
     wilson_interval,
 )
 from quadnav_jax.evaluation.rollout import (
-    AheadCompile,
-    EpisodeBatch,
     EpisodeKeys,
     Rollout,
-    compile_evaluation_ahead,
     episode_keys,
-    evaluate_controllers,
     rollout,
     run_episodes_until_done,
 )

@@ -18,12 +18,11 @@ from quadnav_jax.agents import Actor
 from quadnav_jax.config import EnvConfig, RunConfig, replace
 from quadnav_jax.controller_registry import build_controllers, policy_controller
 from quadnav_jax.envs import QuadNavEnv
-from quadnav_jax.evaluation.rollout import compile_evaluation_ahead, evaluate_controllers
+from quadnav_jax.evaluation.evaluator import compile_evaluation_ahead, evaluate_controllers
 
 EPISODES = 4
 STEPS = 40
-# The module (the package's `rollout` is the function of that name).
-rollout_module = importlib.import_module("quadnav_jax.evaluation.rollout")
+evaluator = importlib.import_module("quadnav_jax.evaluation.evaluator")
 COMPILE_EVENT = "/jax/core/compile/backend_compile_duration"
 compiles: list[str] = []
 jax.monitoring.register_event_duration_secs_listener(
@@ -63,7 +62,7 @@ def jitted(env, controllers, key, episodes):
     """The program `evaluate_controllers` runs when nothing was compiled ahead."""
     static = tuple((n, c._replace(params=None)) for n, c in controllers.items())
     params = tuple(c.params for c in controllers.values())
-    return rollout_module.evaluation_program(env, static, params, key, episodes, STEPS)
+    return evaluator.evaluation_program(env, static, params, key, episodes, STEPS)
 
 
 def assert_same(a, b):
@@ -116,7 +115,7 @@ def test_a_failed_compile_is_reported_and_the_call_compiles(env, controllers, mo
     key = jax.random.PRNGKey(13)
     episodes = EPISODES + 2
     monkeypatch.setattr(
-        rollout_module, "evaluation_program", _LoweringFails(rollout_module.evaluation_program)
+        evaluator, "evaluation_program", _LoweringFails(evaluator.evaluation_program)
     )
     job = compile_evaluation_ahead(env, shapes_only(controllers), key, episodes)
     job()

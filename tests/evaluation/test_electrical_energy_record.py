@@ -9,7 +9,8 @@ import numpy as np
 from quadnav_jax.config import EnvConfig
 from quadnav_jax.control.baselines import make_straight_line_controller
 from quadnav_jax.envs import QuadNavEnv
-from quadnav_jax.evaluation.rollout import episode_keys, evaluate_controllers
+from quadnav_jax.evaluation.evaluator import evaluate_controllers
+from quadnav_jax.evaluation.rollout import episode_keys
 
 STEPS = 4
 

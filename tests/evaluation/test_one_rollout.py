@@ -14,7 +14,7 @@ from quadnav_jax.agents.policy import make_policy_controller
 from quadnav_jax.config import EnvConfig, RunConfig, replace
 from quadnav_jax.controller_registry import build_controllers
 from quadnav_jax.envs import QuadNavEnv
-from quadnav_jax.evaluation.rollout import evaluate_controllers
+from quadnav_jax.evaluation.evaluator import evaluate_controllers
 
 EPISODES = 6
 STEPS = 60
