@@ -85,16 +85,22 @@ def compose_run_config(overrides: Sequence[str] = ()) -> RunConfig:
     return typed_run_config(OmegaConf.to_container(composed, resolve=True))  # type: ignore[arg-type]
 
 
+def merged_config(base: Any, over: Any) -> Any:
+    """`over` on top of `base` as hydra merges configs: mappings key by key (recursively),
+    anything else replaced by `over`. Neither argument is changed."""
+    if not (isinstance(base, dict) and isinstance(over, dict)):
+        return over
+    merged = dict(base)
+    for key, value in over.items():
+        merged[key] = merged_config(base.get(key), value)
+    return merged
+
+
 def _merge(values: dict[str, Any], parts: Sequence[str], value: Any) -> None:
     """Set dotted `parts` in nested `values`, merging a mapping into a section as hydra does."""
     for part in parts[:-1]:
         values = values[part]
-    old = values.get(parts[-1])
-    if isinstance(old, dict) and isinstance(value, dict):
-        for name, item in value.items():
-            _merge(old, [name], item)
-    else:
-        values[parts[-1]] = value
+    values[parts[-1]] = merged_config(values.get(parts[-1]), value)
 
 
 def apply_overrides(config: RunConfig, overrides: Sequence[str]) -> RunConfig:

@@ -12,6 +12,7 @@ from typing import Any
 
 import yaml
 
+from quadnav_jax.cli.compose import merged_config
 from quadnav_jax.config import EnvConfig
 from quadnav_jax.controller_registry import AGENT_FINAL  # noqa: F401 - the report's name for it
 
@@ -31,17 +32,6 @@ def paper_results() -> dict[str, Any]:
     return _load_yaml((resources.files("quadnav_jax.report") / "paper_results.yaml").read_text())
 
 
-def _merged(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
-    """`over` on top of `base`, nested mappings merged key by key (as hydra merges a file on the
-    configs of its defaults list)."""
-    merged = dict(base)
-    for key, value in over.items():
-        if isinstance(value, dict) and isinstance(merged.get(key), dict):
-            value = _merged(merged[key], value)
-        merged[key] = value
-    return merged
-
-
 def experiment_configs() -> dict[str, dict[str, Any]]:
     """{experiment name: its config file's contents, on top of the experiment files its
     `defaults` list names (goalA_nobattery is goalA's file and its own)}: the paper's in its order
@@ -58,8 +48,8 @@ def experiment_configs() -> dict[str, dict[str, Any]]:
         merged: dict[str, Any] = {}
         for parent in data.get("defaults") or ():
             if isinstance(parent, str) and parent in files:
-                merged = _merged(merged, resolved(parent))
-        return _merged(merged, {k: v for k, v in data.items() if k != "defaults"})
+                merged = merged_config(merged, resolved(parent))
+        return merged_config(merged, {k: v for k, v in data.items() if k != "defaults"})
 
     configs = {}
     for stem in files:
