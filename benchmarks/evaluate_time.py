@@ -41,7 +41,12 @@ from quadnav_jax.agents.policy import make_policy_controller
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.controller_registry import build_controllers
 from quadnav_jax.envs.quadnav_env import QuadNavEnv
-from quadnav_jax.evaluation.evaluator import EVALUATION_RECORD, episode_batch, evaluation_program
+from quadnav_jax.evaluation.evaluator import (
+    EVALUATION_RECORD,
+    episode_batch,
+    evaluation_program,
+    program_arguments,
+)
 from quadnav_jax.evaluation.rollout import episode_keys, rollout
 
 
@@ -123,8 +128,7 @@ def time_backend(
     controllers = _controllers(config, env, agents)
     key = jax.random.PRNGKey(seed)
     num_steps = config.env.max_episode_steps
-    static = tuple((name, c._replace(params=None)) for name, c in controllers.items())
-    params = tuple(c.params for c in controllers.values())
+    static, params = program_arguments(controllers)
     args = (env, static, params, key, num_episodes, num_steps)
     jitted = {
         "fixed_length": jax.jit(_fixed_length_evaluate, static_argnums=(0, 1, 4, 5)),

@@ -128,7 +128,7 @@ def evaluation_program(env, controllers, params, key, num_episodes, num_steps):
     }
 
 
-def _program_arguments(
+def program_arguments(
     controllers: Mapping[str, Controller],
 ) -> tuple[tuple[tuple[str, Controller], ...], tuple[Any, ...]]:
     """`evaluation_program`'s static controllers and traced parameters: functions are static
@@ -188,7 +188,7 @@ def compile_evaluation_ahead(
     also keys its cache on where arguments live (a restored checkpoint's arrays are committed
     to a device, a freshly built one's are not), and the AOT compile would not be found there."""
     num_steps = num_steps or env.config.max_episode_steps
-    static, params = _program_arguments(controllers)
+    static, params = program_arguments(controllers)
     job = AheadCompile(env, static, params, key, num_episodes, num_steps)
     _AHEAD.setdefault(env, {})[_signature(static, params, key, num_episodes, num_steps)] = job
     return job
@@ -206,7 +206,7 @@ def evaluate_controllers(
     if num_episodes <= 0:
         raise ValueError(f"num_episodes={num_episodes} must be positive")
     num_steps = num_steps or env.config.max_episode_steps
-    static, params = _program_arguments(controllers)
+    static, params = program_arguments(controllers)
     ahead = _AHEAD.get(env, {}).get(_signature(static, params, key, num_episodes, num_steps))
     executable = ahead.result() if ahead is not None else None
     if executable is not None:

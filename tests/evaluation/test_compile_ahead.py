@@ -60,8 +60,7 @@ def shapes_only(controllers):
 
 def jitted(env, controllers, key, episodes):
     """The program `evaluate_controllers` runs when nothing was compiled ahead."""
-    static = tuple((n, c._replace(params=None)) for n, c in controllers.items())
-    params = tuple(c.params for c in controllers.values())
+    static, params = evaluator.program_arguments(controllers)
     return evaluator.evaluation_program(env, static, params, key, episodes, STEPS)
 
 
