@@ -46,6 +46,8 @@ from quadnav_jax.config.env import (
     EnvConfig,
 )
 from quadnav_jax.config.observation import (
+    GOAL_DIRECTION_FEATURES,
+    GOAL_FEATURES,
     GOAL_OFFSET_FEATURES,
     OBS_BATTERY,
     OBS_GOAL,
@@ -85,6 +87,8 @@ __all__ = [
     "EXPLORATION_CHOICES",
     "GOAL_A",
     "GOAL_B",
+    "GOAL_DIRECTION_FEATURES",
+    "GOAL_FEATURES",
     "GOAL_OFFSET_FEATURES",
     "GOAL_SAMPLING_CHOICES",
     "GRADIENT_PHYSICS_CHOICES",

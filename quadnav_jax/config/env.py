@@ -7,6 +7,8 @@ import math
 from collections.abc import Sequence
 
 from quadnav_jax.config.observation import (
+    GOAL_DIRECTION_FEATURES,
+    GOAL_FEATURES,
     GOAL_OFFSET_FEATURES,
     OBS_BATTERY,
     OBS_GOAL,
@@ -30,8 +32,9 @@ GOAL_B: Vec3 = (5.0, -10.0, 2.0)
 
 PHYSICS_CHOICES = ("mjx", "rigid")
 """Physics backends (quadnav_jax.physics.make_physics builds them by these names)."""
-OBSERVATION_CHOICES = ("eq1", "relative")
-"""'eq1': the paper's observation; 'relative': eq. 1 followed by goal - position."""
+OBSERVATION_CHOICES = tuple(GOAL_FEATURES)
+"""'eq1': the paper's observation; 'relative': eq. 1 followed by goal - position; 'direction':
+eq. 1 followed by the unit vector toward the goal."""
 BATTERY_VELOCITY_CHOICES = ("measured", "commanded")
 ENERGY_MODEL_CHOICES = ("eq3", "rotor_power")
 """Battery models: the paper's eq. 3, or electrical rotor power into a battery (docs/energy.md)."""
@@ -75,8 +78,9 @@ class EnvConfig:
     observe_battery: bool = True
     """Battery level is the 7th observation (eq. 1); False for the no-battery agent (sec. 4.2)."""
     observation: str = "eq1"
-    """'eq1' (the paper's) or 'relative' (eq. 1 followed by goal - position, one feature that
-    means the same for every goal; not in the paper: BENCHMARKS.md, "Findings")."""
+    """'eq1' (the paper's), 'relative' (eq. 1 followed by goal - position, one feature that
+    means the same for every goal) or 'direction' (eq. 1 followed by the unit vector toward the
+    goal); the last two are not in the paper (BENCHMARKS.md, "Findings")."""
     battery_terminal: bool = True
     """An empty battery ends the episode with the crash penalty."""
     battery_in_reward: bool = True
@@ -249,30 +253,34 @@ class EnvConfig:
 
     @property
     def observation_features(self) -> tuple[str, ...]:
-        """Names of the observation entries, in order: eq. 1's, then the goal-relative ones."""
+        """Names of the observation entries, in order: eq. 1's, then those `observation` appends."""
         eq1 = OBSERVATION_FEATURES if self.observe_battery else OBSERVATION_FEATURES[:OBS_BATTERY]
-        return eq1 + (GOAL_OFFSET_FEATURES if self.observation == "relative" else ())
+        return eq1 + GOAL_FEATURES[self.observation]
 
     @property
     def observation_size(self) -> int:
-        """7 with the battery level (eq. 1), 6 without; 3 more under observation=relative."""
+        """7 with the battery level (eq. 1), 6 without; 3 more under observation=relative or
+        direction."""
         return len(self.observation_features)
 
     @property
-    def goal_offset_slice(self) -> slice | None:
-        """Where goal - position sits in the observation (None under observation=eq1)."""
-        if self.observation != "relative":
+    def goal_features_slice(self) -> slice | None:
+        """Where the entries `observation` appends sit (None under observation=eq1)."""
+        appended = GOAL_FEATURES[self.observation]
+        if not appended:
             return None
-        first = self.observation_features.index(GOAL_OFFSET_FEATURES[0])
-        return slice(first, first + len(GOAL_OFFSET_FEATURES))
+        first = self.observation_features.index(appended[0])
+        return slice(first, first + len(appended))
 
     def observation_scale(self) -> tuple[float, ...]:
         """Per-feature scale (arena size, capacity) learners divide observations by; a goal
-        offset has its axis's scale, so scaled offset = scaled goal - scaled position."""
+        offset has its axis's scale, so scaled offset = scaled goal - scaled position; the unit
+        vector toward the goal has scale 1."""
         w, h = self.arena_half_width, self.arena_z_max
         axis = (w, w, h)
         scale = {"battery": self.battery_capacity}
         for names in (OBSERVATION_FEATURES[OBS_POSITION], OBSERVATION_FEATURES[OBS_GOAL]):
             scale.update(zip(names, axis))
         scale.update(zip(GOAL_OFFSET_FEATURES, axis))
+        scale.update(dict.fromkeys(GOAL_DIRECTION_FEATURES, 1.0))  # already within [-1, 1]
         return tuple(scale[name] for name in self.observation_features)

@@ -41,7 +41,8 @@ INFO_KEYS = ("termination", "battery", "battery_used", "distance")
 
 def observation_space(config: EnvConfig) -> spaces.Box:
     """Eq. 1's box: position and goal within the arena (plus OBSERVATION_MARGIN), battery level;
-    under observation=relative also goal - position, the difference of two such boxes."""
+    under observation=relative also goal - position, the difference of two such boxes, and
+    under observation=direction the unit vector toward the goal, within [-1, 1]."""
     w, m = config.arena_half_width, OBSERVATION_MARGIN
     corner_low, corner_high = [-w - m, -w - m, -m], [w + m, w + m, config.arena_z_max + m]
     low, high = corner_low * 2, corner_high * 2
@@ -49,9 +50,11 @@ def observation_space(config: EnvConfig) -> spaces.Box:
         # A terminal empty battery stops the fall one step below zero; otherwise it falls on.
         low.append(-config.battery_capacity if config.battery_terminal else -np.inf)
         high.append(config.battery_capacity)
-    if config.goal_offset_slice is not None:
+    if config.observation == "relative":
         low += [lo - hi for lo, hi in zip(corner_low, corner_high)]
         high += [hi - lo for lo, hi in zip(corner_low, corner_high)]
+    elif config.observation == "direction":
+        low, high = low + [-1.0] * 3, high + [1.0] * 3
     return spaces.Box(np.asarray(low, np.float32), np.asarray(high, np.float32), dtype=np.float32)
 
 

@@ -118,3 +118,22 @@ def test_relative_observation_space_holds_the_offsets_of_the_whole_arena():
     assert not space.contains(far + np.float32(0.5))
     state = QuadNavEnv(config).reset(jax.random.PRNGKey(0))
     assert space.contains(np.asarray(state.obs))
+
+
+def test_direction_observation_space_holds_unit_vectors_and_passes_check_env():
+    """observation=direction: 10 entries, the last three in [-1, 1]; a rollout of random
+    commands stays inside the box and gymnasium's own checker accepts the env."""
+    config = EnvConfig(physics="rigid", observation="direction", max_episode_steps=30)
+    space = observation_space(config)
+    assert space.shape == (10,)
+    np.testing.assert_array_equal(space.low[7:], [-1.0] * 3)
+    np.testing.assert_array_equal(space.high[7:], [1.0] * 3)
+    env = QuadNavGymEnv(QuadNavEnv(config))
+    obs, _ = env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        assert space.contains(obs)
+        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            obs, _ = env.reset(seed=int(rng.integers(1000)))
+    check_env(QuadNavGymEnv(QuadNavEnv(config)), skip_render_check=True)

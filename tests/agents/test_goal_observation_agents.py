@@ -1,5 +1,5 @@
-"""An agent of env.observation=relative among eq. 1 envs: the policy adapter rebuilds its
-observation, and preset=paper gives eq. 1 back whatever the experiment sets."""
+"""An agent of env.observation=relative or direction among eq. 1 envs: the policy adapter rebuilds
+its observation, and preset=paper gives eq. 1 back whatever the experiment sets."""
 
 from __future__ import annotations
 
@@ -17,13 +17,16 @@ from quadnav_jax.report.paper import experiment_configs
 
 EQ1 = EnvConfig(physics="rigid", goals=((-10.0, 10.0, 3.0), (5.0, -10.0, 2.0)))
 RELATIVE = dataclasses.replace(EQ1, observation="relative")
+DIRECTION = dataclasses.replace(EQ1, observation="direction")
 NOBATTERY = dataclasses.replace(
     EQ1, observe_battery=False, battery_terminal=False, battery_in_reward=False
 )
 
 
-@pytest.mark.parametrize("eval_config", [EQ1, RELATIVE], ids=["eq1", "relative"])
-@pytest.mark.parametrize("agent_config", [RELATIVE, EQ1, NOBATTERY], ids=["rel", "eq1", "nobat"])
+@pytest.mark.parametrize("eval_config", [EQ1, RELATIVE, DIRECTION], ids=["eq1", "rel", "dir"])
+@pytest.mark.parametrize(
+    "agent_config", [RELATIVE, DIRECTION, EQ1, NOBATTERY], ids=["rel", "dir", "eq1", "nobat"]
+)
 def test_adapter_gives_what_the_agents_own_env_observes(agent_config, eval_config):
     """Same episodes (same keys, same task): the adapted evaluation observation equals the one the
     agent's own env produces, for every agent/evaluation layout pair."""
