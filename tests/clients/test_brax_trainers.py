@@ -47,7 +47,7 @@ def test_sac_trains_on_the_wrapped_env(rigid_goal_a):
     assert 1 <= length <= EPISODE_LENGTH
     assert float(last["eval/episode_battery_drain"]) >= 0.99 * np.sqrt(3) ** 1.1 * length
     action, _ = make_policy(params, deterministic=True)(
-        np.zeros(7, np.float32), jax.random.PRNGKey(0)
+        np.zeros(rigid_goal_a.observation_size, np.float32), jax.random.PRNGKey(0)
     )
     assert action.shape == (3,) and np.all(np.abs(np.asarray(action)) <= 1.0)
 
