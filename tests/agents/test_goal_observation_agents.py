@@ -74,12 +74,12 @@ def test_preset_paper_gives_every_experiment_the_same_learner():
 
 def test_goal_a_without_the_battery_is_goal_a_but_for_the_battery():
     """Section 4.2's comparison changes one thing: goalA_nobattery composes goalA's file (goal,
-    networks, pre-tanh penalty, observation) and differs from it only in the battery's three roles
-    and in its layer-normed critic; the report's reading of the experiment files sees goalA's goal
-    there too."""
+    networks, pre-tanh penalty) and differs from it only in the battery's three roles and in what
+    its learner observes (the unit vector toward the goal, a layer-normed critic); the report's
+    reading of the experiment files sees goalA's goal there too."""
     goal_a = compose_run_config(["experiment=goalA"])
     nobattery = compose_run_config(["experiment=goalA_nobattery"])
-    changed = {"observe_battery", "battery_terminal", "battery_in_reward"}
+    changed = {"observe_battery", "battery_terminal", "battery_in_reward", "observation"}
     env_a, env_n = dataclasses.asdict(goal_a.env), dataclasses.asdict(nobattery.env)
     assert {k for k in env_a if env_a[k] != env_n[k]} == changed
     assert dataclasses.replace(nobattery.agent, critic_layer_norm=False) == goal_a.agent

@@ -266,9 +266,9 @@ def test_goals_a_seed_never_reaches(tmp_path):
         success_per_goal=[[1.0, 0.0, 1.0, 0.0], [1.0, 1.0, 1.0, 1.0]],
         final_success_per_seed=[0.75, 1.0],
         final_success_per_goal=[[1.0, 1.0, 1.0, 0.0], [1.0, 1.0, 1.0, 1.0]],
-        # 4 goals at 10 m: 40 steps, 16 iterations per evaluation; 1M transitions: 3907
-        # iterations hold 244 of them: 244 x 16 x 256.
-        total_transitions=999_424,
+        # 4 goals at 10 m: 40 steps, 16 iterations per evaluation; 300k transitions: 1172
+        # iterations hold 73 of them: 73 x 16 x 256.
+        total_transitions=299_008,
     )
     write_file(tmp_path, "20261216_cpu-2core.json", [row])
     text = reliability_section(tmp_path / "seed_reliability")

@@ -3,7 +3,7 @@
 name: anygoal
 env:
   goal_sampling: uniform
-  # Beside eq. 1, the unit vector toward the goal (as goalA), and a layer-normed critic: 5 rigid-
+  # Beside eq. 1, the unit vector toward the goal (as goalB), and a layer-normed critic: 5 rigid-
   # physics CPU seeds reached 99.4% (best actor; one seed 97%) and 100% (final actor), first at a
   # median 48.6k transitions; with goal - position in its place 99% and 100%, first at 107k; with
   # eq. 1 and a plain critic 84% and 82% (BENCHMARKS.md, "Findings").

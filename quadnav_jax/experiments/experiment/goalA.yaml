@@ -3,12 +3,13 @@
 name: goalA
 env:
   goals: [[-10.0, 10.0, 3.0]]
-  # Beside eq. 1, the unit vector toward the goal: with eq. 1 alone the actor holds one heading
-  # the whole flight, and whether it passes within the goal's 0.5 m or 1.5 m beside it flips from
-  # one evaluation to the next; with it, the actor steers onto the goal (5/5 CPU seeds' final
-  # actors on both physics backends, against 4/5 rigid; BENCHMARKS.md, "Findings").
-  # env.observation=eq1 (or preset=paper) for the paper's observation.
-  observation: direction
+  # The observation is eq. 1's alone (EnvConfig's default), unlike the other experiments with the
+  # dense reward. With the unit vector toward
+  # the goal beside it (env.observation=direction) the actor steers onto the goal, and every final
+  # actor of 5 CPU seeds solved it on both physics backends (4/5 rigid with eq. 1), but the flight
+  # costs more: 140.3 over 5 rigid seeds against 139.5, and the README command with
+  # env.physics=rigid stopped at its first 100% evaluation on an actor using 150.3 against 138.4
+  # (BENCHMARKS.md, "Findings").
 # Networks of 2 x 64 and a small pre-tanh penalty on the actor: a third of 2 x 128's compute per
 # update, and over rigid-physics CPU seeds 0-9 every best actor and 9 final actors of 10 solve,
 # against 8 with 2 x 128 and no penalty (BENCHMARKS.md, "Findings"). goalA_nobattery composes this

@@ -10,10 +10,11 @@ env:
   observe_battery: false
   battery_terminal: false
   battery_in_reward: false
-  # goalA's observation (eq. 1 and the unit vector toward the goal, without the battery level)
-  # and a layer-normed critic: 5 rigid-physics CPU seeds solved 5 with the best and 5 with the
-  # final actor, first at a median 20.5k transitions; with goal - position in the unit vector's
-  # place 5 and 5 as well; with eq. 1 and a plain critic 3 and 2 (BENCHMARKS.md, "Findings").
-  # env.observation=eq1 agent.critic_layer_norm=false (or preset=paper) for the paper's.
+  # Beside eq. 1, the unit vector toward the goal, and a layer-normed critic: 5 rigid-physics CPU
+  # seeds solved 5 with the best and 5 with the final actor, first at a median 20.5k transitions;
+  # with goal - position in the unit vector's place 5 and 5 as well, first at 86k; with eq. 1 and
+  # a plain critic 3 and 2 (BENCHMARKS.md, "Findings"). env.observation=eq1
+  # agent.critic_layer_norm=false (or preset=paper) for the paper's.
+  observation: direction
 agent:
   critic_layer_norm: true
