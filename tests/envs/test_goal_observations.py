@@ -32,10 +32,9 @@ def numpy_observation(
     return np.concatenate([position, goal, *battery_part, offset], axis=-1)
 
 
-@pytest.fixture(scope="module")
-def rollout():
-    """Eight envs of four goals over 20 random steps: (env, [states])."""
-    env = QuadNavEnv(RELATIVE)
+def random_rollout(config: EnvConfig):
+    """Eight envs of four goals over 20 random steps under `config`: (env, [states])."""
+    env = QuadNavEnv(config)
     reset, step = jax.jit(jax.vmap(env.reset)), jax.jit(jax.vmap(env.step))
     state = reset(jax.random.split(jax.random.PRNGKey(0), 8))
     states, key = [state], jax.random.PRNGKey(1)
@@ -44,6 +43,12 @@ def rollout():
         state = step(state, jax.random.uniform(action_key, (8, 3), minval=-1.0, maxval=1.0))
         states.append(state)
     return env, states
+
+
+@pytest.fixture(scope="module")
+def rollout():
+    """`random_rollout` under observation=relative."""
+    return random_rollout(RELATIVE)
 
 
 def test_relative_observation_matches_numpy_every_step(rollout):
@@ -107,21 +112,17 @@ DIRECTION = dataclasses.replace(RELATIVE, observation="direction")
 def test_direction_observation_matches_numpy_every_step():
     """The same eight episodes as `rollout` under observation=direction: eq. 1's entries, then
     (goal - position) / distance, of unit length, at scale 1 for the learners."""
-    env = QuadNavEnv(DIRECTION)
-    reset, step = jax.jit(jax.vmap(env.reset)), jax.jit(jax.vmap(env.step))
-    state, key = reset(jax.random.split(jax.random.PRNGKey(0), 8)), jax.random.PRNGKey(1)
+    env, states = random_rollout(DIRECTION)
     assert DIRECTION.observation_features[7:] == ("goal_ux", "goal_uy", "goal_uz")
     assert DIRECTION.goal_features_slice == slice(7, 10)
     np.testing.assert_array_equal(env.observation_scale()[7:], [1.0, 1.0, 1.0])
-    for _ in range(20):
+    for state in states:
         quad = state.pipeline_state
         want = numpy_observation(
             state.info["position"], quad.goal, quad.battery, True, observation="direction"
         )
         np.testing.assert_allclose(np.asarray(state.obs), want, rtol=1e-5, atol=1e-5)
         np.testing.assert_allclose(np.linalg.norm(state.obs[:, 7:], axis=-1), 1.0, atol=1e-5)
-        key, action_key = jax.random.split(key)
-        state = step(state, jax.random.uniform(action_key, (8, 3), minval=-1.0, maxval=1.0))
 
 
 def test_direction_is_finite_with_finite_gradients_at_the_goal():
