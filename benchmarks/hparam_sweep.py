@@ -27,6 +27,7 @@ from quadnav_jax.agents import Hyperparams
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import ConfigError, replace
 from quadnav_jax.training.loop import make_train
+from quadnav_jax.training.selection import best_evaluation_index
 
 COMPILE_EVENT = "/jax/core/compile/backend_compile_duration"
 
@@ -45,11 +46,14 @@ def parse_args(argv: Sequence[str]) -> tuple[argparse.Namespace, list[str]]:
     return parser.parse_known_args(list(argv))
 
 
-def summarise(curve: dict, index: int, solved_success: float) -> dict:
-    """Final and best periodic evaluation of lane `index`, and the transitions when first solved."""
+def summarise(curve: dict, index: int, solved_success: float, best_actor_by: str) -> dict:
+    """Final and best periodic evaluation of lane `index` (the best by the run's rule), and the
+    transitions when first solved."""
     ret, success = curve["eval_return"][index], curve["eval_success"][index]
     battery, transitions = curve["eval_battery"][index], curve["transitions"][index]
-    best = int(ret.argmax())
+    best = best_evaluation_index(
+        best_actor_by, dict(eval_return=ret, eval_success=success, eval_battery=battery)
+    )
     solved = [int(t) for t, s in zip(transitions, success) if s >= solved_success]
     return dict(
         final_success=float(success[-1]),
@@ -102,7 +106,7 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
         dict(
             key=args.key,
             value=value,
-            **summarise(out["curve"], i, config.solved_success),
+            **summarise(out["curve"], i, config.solved_success, config.best_actor_by),
             train_compiles=train_compiles,
             compile_s=compile_s,
             train_s=train_s,

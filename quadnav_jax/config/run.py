@@ -17,6 +17,7 @@ from quadnav_jax.config.env import EnvConfig
 from quadnav_jax.config.tools import BraxConfig, ReportConfig, VideoConfig
 from quadnav_jax.config.validation import (
     ConfigError,
+    check_choice,
     check_positive,
     check_probability,
     check_types,
@@ -38,6 +39,13 @@ is seen up to one interval after it happened, so a finer grid finds it sooner: o
 rigid physics 100 and 50 took 20% fewer transitions to solve than 400 and 20 over five seeds
 (2-core CPU, BENCHMARKS.md "Findings"), for ~10 ms per evaluation. An MJX evaluation costs
 seconds on a CPU: four times as many, and longer ones, would cost more than they save."""
+
+BEST_ACTOR_RULES = ("success_battery", "return")
+"""success_battery: the highest success rate, then the least battery used by the episodes that
+reached the goal, then the highest return. The task's figures of merit are success and battery
+(section 4), and the return ranks them poorly: its progress term varies by up to 0.5 with where a
+flight ends inside the goal sphere, while 5 battery units of eq. 4's penalty are worth 0.05.
+return: the highest mean return (our reading of the paper's "best model"; preset=paper)."""
 
 NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 """An experiment name is a plain identifier: it becomes part of folder and file names."""
@@ -88,7 +96,10 @@ class RunConfig:
     solved_success: float = 0.99
     """A periodic evaluation at or above this success rate counts as solved (time to solve)."""
     target_success: float = 1.0
-    """Stop early once a periodic evaluation reaches this success rate (1.0: never before budget)."""
+    """Stop early once a periodic evaluation reaches this success rate (0: never before budget)."""
+    best_actor_by: str = "success_battery"
+    """Which periodic evaluation's actor is kept as the best: success_battery (the highest
+    success, then the least battery) or return (the paper's reading; training/selection.py)."""
     her_relabel_prob: float = 0.0
     """Probability of HER 'future' relabelling of a sampled transition; 0 disables HER."""
     checkpoint_every_iterations: int = 200
@@ -168,6 +179,7 @@ class RunConfig:
         check_positive("checkpoint_every_seconds", self.checkpoint_every_seconds)
         for name in ("her_relabel_prob", "solved_success", "target_success"):
             check_probability(name, getattr(self, name))
+        check_choice("best_actor_by", self.best_actor_by, BEST_ACTOR_RULES)
         self._check_replay_sizes()
 
     @property

@@ -60,6 +60,7 @@ class LoopState:
     evaluations: int = 0
     best_return: float = -math.inf  # null in JSON until the first evaluation
     best_success: float = 0.0
+    best_battery: float = math.inf  # null in JSON until the first evaluation
     time_to_solve_s: float | None = (
         None  # active run time (all processes) to the first solved evaluation
     )
@@ -85,11 +86,22 @@ class LoopState:
 
     @classmethod
     def from_json(cls, values: dict[str, Any]) -> LoopState:
-        """Inverse of the JSON written by `save_latest` (null best_return: none yet)."""
+        """Inverse of the JSON written by `save_latest` (null best_return and best_battery: no
+        evaluation yet; a state saved before best_battery was kept has none either)."""
         state = cls(**values)
         if state.best_return is None:
             state.best_return = -math.inf
+        if state.best_battery is None:
+            state.best_battery = math.inf
         return state
+
+    def best_evaluation(self) -> dict[str, float]:
+        """The best periodic evaluation so far, in the keys of a summary (training.selection)."""
+        return dict(
+            eval_return=self.best_return,
+            eval_success=self.best_success,
+            eval_battery=self.best_battery,
+        )
 
 
 def write_json(path: Path, data: Any) -> None:

@@ -29,6 +29,7 @@ from quadnav_jax.training.loop import (
 )
 from quadnav_jax.training.loop_checkpoints import LoopCheckpoints
 from quadnav_jax.training.programs import RunPrograms, compile_work, count_compile_work
+from quadnav_jax.training.selection import improves
 
 
 class _StopFlag:
@@ -201,11 +202,10 @@ def train_single(
                 loop.eval_seconds += time.time() - eval_started
                 loop.evaluations += 1
                 log_evaluation(summary)
-                if summary["eval_return"] > loop.best_return:
-                    loop.best_return, loop.best_success = (
-                        summary["eval_return"],
-                        summary["eval_success"],
-                    )
+                if improves(config.best_actor_by, summary, loop.best_evaluation()):
+                    loop.best_return = summary["eval_return"]
+                    loop.best_success = summary["eval_success"]
+                    loop.best_battery = summary["eval_battery"]
                     saves.save_best_in_background(
                         carry.learner.actor_params,
                         dict(summary, episodes=loop.episodes, transitions=loop.transitions),

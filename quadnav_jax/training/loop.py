@@ -32,6 +32,7 @@ from quadnav_jax.training.replay import (
     her_minibatch,
     make_replay_buffer,
 )
+from quadnav_jax.training.selection import NO_EVALUATION, improves
 
 # HER samples, for every minibatch row, this many consecutive steps of one env: step 0 is the
 # transition learned from, its "future" goal comes from the steps after it (up to 8 s ahead at the
@@ -344,31 +345,34 @@ def make_train(
     def train(key: jax.Array, hparams: Hyperparams | None = None) -> dict:
         init_key, eval_key = split_seed_key(key)
         carry = fns.init(init_key, hparams)
-        best = (carry.learner.actor_params, jnp.asarray(-jnp.inf))
+        best_summary = {name: jnp.asarray(value) for name, value in NO_EVALUATION.items()}
+        best = (carry.learner.actor_params, best_summary)
 
         def block(state, _):
-            carry, (best_params, best_return) = state
+            carry, (best_params, best_summary) = state
             carry, _ = fns.run_iterations(carry, interval)
             summary = fns.evaluate(carry.learner.actor_params, eval_key)
-            better = summary["eval_return"] > best_return
-            best_params = jax.tree_util.tree_map(
+            better = improves(config.best_actor_by, summary, best_summary)
+            best_params, best_summary = jax.tree_util.tree_map(
                 lambda new, old: jnp.where(better, new, old),
-                carry.learner.actor_params,
-                best_params,
+                (carry.learner.actor_params, {name: summary[name] for name in best_summary}),
+                (best_params, best_summary),
             )
             curve = dict(
                 summary, episodes=carry.episodes, transitions=carry.vector_steps * config.num_envs
             )
             if progress is not None:
                 jax.debug.callback(progress, curve["transitions"], summary["eval_success"])
-            return (carry, (best_params, jnp.maximum(best_return, summary["eval_return"]))), curve
+            return (carry, (best_params, best_summary)), curve
 
-        (carry, (best_params, best_return)), curve = jax.lax.scan(
+        (carry, (best_params, best_summary)), curve = jax.lax.scan(
             block, (carry, best), None, length=num_evals
         )
         return dict(
             best_actor_params=best_params,
-            best_eval_return=best_return,
+            best_eval_return=best_summary["eval_return"],
+            best_eval_success=best_summary["eval_success"],
+            best_eval_battery=best_summary["eval_battery"],
             final_actor_params=carry.learner.actor_params,
             final_critic_params=carry.learner.critic_params,
             curve=curve,

@@ -60,9 +60,11 @@ def train_seeds(config: RunConfig, run_dir: Path) -> dict[str, Any]:
             seed_dir, replace(config, seed=seed, num_seeds=1, run_dir=str(seed_dir))
         )
         params = jax.tree_util.tree_map(lambda x, i=index: x[i], out["best_actor_params"])
-        checkpoint.save_best(
-            seed_dir, 0, params, dict(best_eval_return=float(out["best_eval_return"][index]))
-        )
+        best_info = {
+            name: float(out[f"best_{name}"][index])
+            for name in ("eval_return", "eval_success", "eval_battery")
+        }
+        checkpoint.save_best(seed_dir, 0, params, best_info)
         curve = {k: np.asarray(v[index]) for k, v in out["curve"].items()}
         # The actor at the end of training: the curve's last evaluation flew this very actor.
         final = jax.tree_util.tree_map(lambda x, i=index: x[i], out["final_actor_params"])

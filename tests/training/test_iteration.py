@@ -16,6 +16,7 @@ from quadnav_jax.training.loop import (
     make_train,
     make_train_fns,
 )
+from quadnav_jax.training.selection import best_evaluation_index
 
 SMALL = [
     "env.physics=rigid",
@@ -151,6 +152,11 @@ def test_python_loop_and_in_graph_train_are_one_driver(tmp_path):
         assert float(row["success_rate"]) == float(success)
     best = json.loads((tmp_path / "best.json").read_text())
     np.testing.assert_allclose(best["eval_return"], out["best_eval_return"], rtol=1e-4, atol=1e-4)
+    # Both drivers keep the evaluation that the rule picks from the curve.
+    index = best_evaluation_index(config.best_actor_by, out["curve"])
+    for name in ("eval_return", "eval_success", "eval_battery"):
+        np.testing.assert_allclose(best[name], out["curve"][name][index], rtol=1e-4, atol=1e-4)
+        np.testing.assert_allclose(out[f"best_{name}"], out["curve"][name][index], rtol=1e-6)
     loop_state = json.loads((tmp_path / "loop_state.json").read_text())
     assert loop_state["iteration"] == 4 and loop_state["checkpoint_step"] == 4
 

@@ -1,6 +1,6 @@
 # @package _global_
 # Fidelity to Table 1 / Algorithm 1: one env, one update per env step, batch 32, buffer 5000,
-# 2500 episodes, evaluation of 10 episodes every 50 episodes, DDPG with OU noise; eq. 1's
+# 2500 episodes, evaluation of 10 episodes every 50 episodes (the best by return), DDPG with OU noise; eq. 1's
 # observation, plain critics and no pre-tanh penalty, whatever the experiment sets (it is composed before the preset).
 defaults:
   - override /algo: ddpg
@@ -14,6 +14,7 @@ total_env_steps: 0
 total_episodes: 2500
 eval_every_episodes: 50
 eval_episodes: 10
+best_actor_by: return  # our reading of the paper's "best model"
 env:
   observation: eq1
 agent:
