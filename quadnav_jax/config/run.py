@@ -45,7 +45,9 @@ BEST_ACTOR_RULES = ("success_battery", "return")
 reached the goal, then the highest return. The task's figures of merit are success and battery
 (section 4), and the return ranks them poorly: its progress term varies by up to 0.5 with where a
 flight ends inside the goal sphere, while 5 battery units of eq. 4's penalty are worth 0.05.
-return: the highest mean return (our reading of the paper's "best model"; preset=paper)."""
+return: the highest mean return, our reading of the paper's "best model" (the default, and what
+preset=paper sets whatever the experiment chose). Goal A's experiment file chooses success_battery
+(BENCHMARKS.md, "Findings": measured there; the other experiments' seeds ran with the return)."""
 
 NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 """An experiment name is a plain identifier: it becomes part of folder and file names."""
@@ -97,9 +99,10 @@ class RunConfig:
     """A periodic evaluation at or above this success rate counts as solved (time to solve)."""
     target_success: float = 1.0
     """Stop early once a periodic evaluation reaches this success rate (0: never before budget)."""
-    best_actor_by: str = "success_battery"
-    """Which periodic evaluation's actor is kept as the best: success_battery (the highest
-    success, then the least battery) or return (the paper's reading; training/selection.py)."""
+    best_actor_by: str = "return"
+    """Which periodic evaluation's actor is kept as the best: return (the highest mean return, our
+    reading of the paper) or success_battery (the highest success, then the least battery; goal A
+    sets it). BEST_ACTOR_RULES; training/selection.py."""
     her_relabel_prob: float = 0.0
     """Probability of HER 'future' relabelling of a sampled transition; 0 disables HER."""
     checkpoint_every_iterations: int = 200

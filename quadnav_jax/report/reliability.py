@@ -156,10 +156,17 @@ def recorded_config(config: RunConfig) -> dict[str, Any]:
     return flat
 
 
+BEHAVIOUR_BEFORE_ADDED_FIELDS = {"best_actor_by": "return"}
+"""Fields added to the config after rows began to record theirs, whose default is not always the
+behaviour from before them: a recorded config without the key ran with this value."""
+
+
 def config_mismatch(recorded: Mapping[str, Any], config: RunConfig) -> str | None:
     """The keys whose value `recorded` (a row's `config`) and `config` disagree on, in words, or
     None. Keys only one side has are not compared: a field added since keeps old behaviour at its
-    default, and one removed no longer exists to differ."""
+    default (except those of BEHAVIOUR_BEFORE_ADDED_FIELDS, compared at their old behaviour), and
+    one removed no longer exists to differ."""
+    recorded = {**BEHAVIOUR_BEFORE_ADDED_FIELDS, **recorded}
     today = recorded_config(config)
     changed = sorted(key for key in recorded.keys() & today.keys() if recorded[key] != today[key])
     if not changed:

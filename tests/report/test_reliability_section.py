@@ -28,11 +28,12 @@ from quadnav_jax.report.reliability_markdown import (
 
 REPOSITORY = Path(__file__).resolve().parents[2]
 # Goal A on the rigid grid: 100 episodes x 40 control steps (10 m at 1 m/s, 0.25 s steps) =
-# 4000 transitions, round(4000 / (64 envs x 4 steps)) = 16 iterations per evaluation; the budget
-# ceil(200000 / 256) = 782 iterations holds 48 of them: 48 x 16 x 256. The grid of 400 episodes
-# before rigid had its own: round(16000 / 256) = 62 iterations, 12 of them: 12 x 62 x 256.
-GOAL_A_LAST_EVALUATION = 196_608
-OLD_GRID_LAST_EVALUATION = 190_464
+# 4000 transitions, round(4000 / (64 envs x 4 steps)) = 16 iterations per evaluation; goal A's
+# budget ceil(300000 / 256) = 1172 iterations holds 73 of them: 73 x 16 x 256; goalA_sparse's
+# ceil(200000 / 256) = 782 holds 48: 48 x 16 x 256. The grid of 400 episodes before rigid had its
+# own: round(16000 / 256) = 62 iterations, 18 of them in goal A's budget: 18 x 62 x 256.
+LAST_EVALUATION = {"goalA": 299_008, "goalA_sparse": 196_608}
+OLD_GRID_LAST_EVALUATION = 285_696
 # Per seed: 100, 99, 98, 0 and 100 of 100 test episodes reached (best actor); battery 140 + seed
 # on every successful episode, 9 on the failed ones (not counted).
 BEST_REACHED = [100, 99, 98, 0, 100]
@@ -65,7 +66,7 @@ def benchmark_row(overrides: str, seeds=range(5), experiment="goalA", **changes)
         goals=None,
         **best,
         **{f"final_{key}": value for key, value in final.items()},
-        total_transitions=GOAL_A_LAST_EVALUATION,
+        total_transitions=LAST_EVALUATION.get(experiment, LAST_EVALUATION["goalA"]),
     )
     row.update(changes)
     return row
@@ -191,7 +192,7 @@ def test_only_the_current_defaults_are_shown(tmp_path):
         ("goalA", "20 test episodes, today's 100"),
         (
             "goalA",
-            "last evaluation at 190,464 transitions, today's 196,608 (another budget or "
+            "last evaluation at 285,696 transitions, today's 299,008 (another budget or "
             "evaluation grid)",
         ),
         ("goalA", "superseded: reverted code"),
@@ -222,6 +223,25 @@ def test_a_recorded_config_shows_a_default_changed_since(tmp_path):
     assert left_out.reason == (
         f"ran with agent.actor_hidden_sizes=[128, 128] (today {widths}), agent.tau=0.5 "
         f"(today {today['agent.tau']}): a default changed since"
+    )
+
+
+def test_a_recorded_config_from_before_the_best_actor_rule_ran_with_the_return(tmp_path):
+    """best_actor_by came after rows recorded their config: a config without it kept the actor of
+    the highest return, so on goal A, which now ranks by success and battery, it is left out."""
+    today = recorded_config(compose_run_config(["experiment=goalA", "env.physics=rigid"]))
+    assert today["best_actor_by"] == "success_battery"
+    before = {key: value for key, value in today.items() if key != "best_actor_by"}
+    rows = [
+        benchmark_row("env.physics=rigid", seeds=[0], config=today),
+        benchmark_row("env.physics=rigid", seeds=[1], config=before),
+    ]
+    write_file(tmp_path, "20261217_cpu-2core.json", rows)
+    selection = select_rows(tmp_path / "seed_reliability")
+    assert [s.row["seeds"] for s in selection["shown"]] == [[0]]
+    [left_out] = selection["left_out"]
+    assert left_out.reason == (
+        "ran with best_actor_by=return (today success_battery): a default changed since"
     )
 
 

@@ -82,6 +82,12 @@ def test_an_unknown_rule_is_refused():
         improves("battery", NO_EVALUATION, NO_EVALUATION)
 
 
-def test_the_default_weighs_battery_and_preset_paper_keeps_the_return():
-    assert compose_run_config([]).best_actor_by == "success_battery"
-    assert compose_run_config(["preset=paper"]).best_actor_by == "return"
+def test_goal_a_weighs_battery_and_preset_paper_keeps_the_return():
+    """Goal A ranks its actors by success, then battery; the agent without the battery, every
+    other experiment and preset=paper (whatever the experiment chose) by the return."""
+    assert compose_run_config(["experiment=goalA"]).best_actor_by == "success_battery"
+    for experiment in ("goalA_nobattery", "goalB"):
+        assert compose_run_config([f"experiment={experiment}"]).best_actor_by == "return"
+    for experiment in ("goalA", "goalA_nobattery"):
+        paper = compose_run_config([f"experiment={experiment}", "preset=paper"])
+        assert paper.best_actor_by == "return"

@@ -18,3 +18,10 @@ agent:
   actor_hidden_sizes: [64, 64]
   critic_hidden_sizes: [64, 64]
   preactivation_penalty: 0.001
+# The best actor by success, then battery used (the return ranks battery poorly), and 300k
+# transitions: over CPU seeds 0-4 the best actors flew the held-out episodes at 136.5 (rigid) and
+# 138.2 (MJX) against the straight line's 135.9; by return at 200k, 139.5 and 144.6 (BENCHMARKS.md,
+# "Findings"). A run that stops at its first 100% evaluation (target_success) keeps that actor
+# under either rule, so the README command is unchanged. preset=paper restores the return.
+best_actor_by: success_battery
+total_env_steps: 300000

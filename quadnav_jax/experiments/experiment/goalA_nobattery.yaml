@@ -18,3 +18,8 @@ env:
   observation: direction
 agent:
   critic_layer_norm: true
+# The best actor by return, not by battery as goalA: an agent without the battery must not have
+# its battery use chosen for it. Ranked by battery, its 5 rigid CPU seeds flew at 138.0 (BENCHMARKS.md,
+# "Findings"), close to the battery-aware agent, so the selection, not the learner, would answer
+# section 4.2's question.
+best_actor_by: return
