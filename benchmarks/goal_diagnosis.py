@@ -12,6 +12,10 @@ prints one row per goal of the goal set:
              actor collects there: a critic far above the return is over-estimating, one far below
              never saw the goal's bonus
   td         mean squared TD error of the block's transitions of that goal under the current critic
+  flight     the current actor, without noise, from the noise-free start: how its flight ended,
+             after how many steps, the closest it came (m) and when, the battery it used, and
+             its commands per axis (mean and spread over the flight, as fractions of the limit;
+             a spread near 0 is an actor holding one heading, open-loop)
 
     python -m benchmarks.goal_diagnosis --runs "experiment=multigoal4 env.physics=rigid seed=0"
 """
@@ -29,7 +33,7 @@ from benchmarks import record
 from quadnav_jax.agents import actor_critic
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import OBS_GOAL, OBS_POSITION, RunConfig, replace
-from quadnav_jax.envs.terminations import OUT_OF_BOUNDS, is_failure
+from quadnav_jax.envs.terminations import OUT_OF_BOUNDS, TERMINATION_NAMES, is_failure
 from quadnav_jax.training.loop import make_train_fns, split_seed_key
 
 
@@ -39,7 +43,52 @@ def _block_slice(tree, start: int, stop: int, length: int):
     return jax.tree_util.tree_map(lambda x: np.asarray(x)[:, index], tree)
 
 
-def goal_rows(config: RunConfig, carry, new, evaluators, start_obs) -> list[dict]:
+def make_nominal_flight(env, scale: np.ndarray, steps: int):
+    """A jitted `fly(actor_params)`: one episode of `env` (build it noise-free) from
+    `reset(key(0))` under the deterministic actor, `steps` control steps long; per step the
+    distance to the goal after it, the action, whether the episode had ended by then, the
+    termination code and the battery used so far."""
+    scale = jnp.asarray(scale)
+
+    def fly(actor_params):
+        def step(state, _):
+            action = actor_critic.policy_apply(actor_params, state.obs / scale)
+            after = env.step(state, action)
+            record = dict(
+                distance=after.pipeline_state.distance,
+                action=action,
+                done=after.done,
+                termination=after.info["termination"],
+                battery_used=after.pipeline_state.battery_used,
+            )
+            return after, record
+
+        _, records = jax.lax.scan(step, env.reset(jax.random.key(0)), None, length=steps)
+        return records
+
+    return jax.jit(fly)
+
+
+def flight_summary(records: dict) -> dict:
+    """The flight of `make_nominal_flight` up to its first ended step (all of it if none)."""
+    done = np.asarray(records["done"]) > 0
+    flown = int(np.argmax(done)) + 1 if done.any() else len(done)
+    distance = np.asarray(records["distance"])[:flown]
+    action = np.asarray(records["action"])[:flown]
+    closest = int(np.argmin(distance))
+    end = int(np.asarray(records["termination"])[flown - 1]) if done.any() else None
+    return dict(
+        flight_end=TERMINATION_NAMES[end] if end is not None else "running",
+        flight_steps=flown,
+        flight_min_distance=float(distance[closest]),
+        flight_closest_step=closest + 1,
+        flight_battery_used=float(np.asarray(records["battery_used"])[flown - 1]),
+        flight_action_mean=[round(float(v), 3) for v in action.mean(axis=0)],
+        flight_action_std=[round(float(v), 3) for v in action.std(axis=0)],
+    )
+
+
+def goal_rows(config: RunConfig, carry, new, evaluators, start_obs, flights=()) -> list[dict]:
     """One row per goal: evaluation, exploration, critic at the start, TD error of the block."""
     learner = carry.learner
     scale = np.asarray(config.env.observation_scale())
@@ -91,6 +140,8 @@ def goal_rows(config: RunConfig, carry, new, evaluators, start_obs) -> list[dict
                 learner.hparams.gamma,
             )
             row["td_mse"] = float(jnp.mean(jnp.square(q - target)))
+        if flights:
+            row.update(flight_summary(jax.device_get(flights[index](learner.actor_params))))
         rows.append(row)
     return rows
 
@@ -108,8 +159,11 @@ class _Block:
         self.left_arena = self.failed & (termination == OUT_OF_BOUNDS)
 
 
-def diagnose(overrides: list[str], block: int, eval_episodes: int) -> list[dict]:
-    """Train one run of `overrides`, returning the per-goal rows of every block."""
+def diagnose(
+    overrides: list[str], block: int, eval_episodes: int, flight: bool = True
+) -> list[dict]:
+    """Train one run of `overrides`, returning the per-goal rows of every block (with the
+    noise-free flight of the current actor unless `flight` is False)."""
     config = compose_run_config(overrides)
     if config.env.goal_sampling != "fixed":
         raise SystemExit("goal_diagnosis needs a fixed goal set (env.goal_sampling=fixed)")
@@ -123,10 +177,13 @@ def diagnose(overrides: list[str], block: int, eval_episodes: int) -> list[dict]
         for goal in config.env.goals
     ]
     nominal = config.env.without_noise()
-    start_obs = []
+    scale = np.asarray(config.env.observation_scale())
+    start_obs, flights = [], []
     for goal in config.env.goals:
         env = make_train_fns(replace(config, env=replace(nominal, goals=(goal,)))).env
         start_obs.append(np.asarray(env.reset(jax.random.key(0)).obs))
+        if flight:
+            flights.append(make_nominal_flight(env, scale, config.env.max_episode_steps))
     init_key, _ = split_seed_key(jax.random.PRNGKey(config.seed))
     carry = jax.jit(fns.init)(init_key)
     run = jax.jit(fns.run_iterations, donate_argnums=0)
@@ -142,7 +199,7 @@ def diagnose(overrides: list[str], block: int, eval_episodes: int) -> list[dict]
         steps = n * config.env_steps_per_iteration
         new = _Block(_block_slice(carry.buffer.experience, before, before + steps, length))
         updating = max(float(metrics["updating"]), 1.0)
-        for row in goal_rows(config, carry, new, evaluators, start_obs):
+        for row in goal_rows(config, carry, new, evaluators, start_obs, flights):
             row.update(
                 overrides=" ".join(overrides),
                 transitions=done * fns.transitions_per_iteration,
@@ -160,6 +217,14 @@ def diagnose(overrides: list[str], block: int, eval_episodes: int) -> list[dict]
                 f"{row['critic_loss']:7.2f}",
                 flush=True,
             )
+            if flight:
+                print(
+                    f"{'':>7} flight: {row['flight_end']} after {row['flight_steps']} steps, "
+                    f"closest {row['flight_min_distance']:.2f} m at step "
+                    f"{row['flight_closest_step']}, battery {row['flight_battery_used']:.1f}, "
+                    f"command mean {row['flight_action_mean']} spread {row['flight_action_std']}",
+                    flush=True,
+                )
     return rows
 
 
@@ -169,10 +234,13 @@ def main(argv: list[str] | None = None) -> list[dict]:
     parser.add_argument("--runs", nargs="+", default=["experiment=multigoal4 env.physics=rigid"])
     parser.add_argument("--block", type=int, default=25_000, help="transitions per report")
     parser.add_argument("--eval-episodes", type=int, default=20, help="per goal, per report")
+    parser.add_argument(
+        "--no-flight", action="store_true", help="leave out the noise-free flight of each report"
+    )
     args, argv = record.parse_benchmark_args(parser, argv)
     rows = []
     for spec in args.runs:
-        rows += diagnose(shlex.split(spec), args.block, args.eval_episodes)
+        rows += diagnose(shlex.split(spec), args.block, args.eval_episodes, not args.no_flight)
     record.write_rows("goal_diagnosis", rows, argv, root=args.results_dir)
     return rows
 
