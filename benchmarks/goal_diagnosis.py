@@ -31,9 +31,11 @@ import numpy as np
 
 from benchmarks import record
 from quadnav_jax.agents import actor_critic
+from quadnav_jax.agents.policy import make_policy_controller
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import OBS_GOAL, OBS_POSITION, RunConfig, replace
 from quadnav_jax.envs.terminations import OUT_OF_BOUNDS, TERMINATION_NAMES, is_failure
+from quadnav_jax.evaluation.rollout import rollout
 from quadnav_jax.training.loop import make_train_fns, split_seed_key
 
 
@@ -43,48 +45,39 @@ def _block_slice(tree, start: int, stop: int, length: int):
     return jax.tree_util.tree_map(lambda x: np.asarray(x)[:, index], tree)
 
 
-def make_nominal_flight(env, scale: np.ndarray, steps: int):
-    """A jitted `fly(actor_params)`: one episode of `env` (build it noise-free) from
-    `reset(key(0))` under the deterministic actor, `steps` control steps long; per step the
-    distance to the goal after it, the action, whether the episode had ended by then, the
-    termination code and the battery used so far."""
-    scale = jnp.asarray(scale)
+FLIGHT_RECORD = ("distance", "commanded_velocity")
+
+
+def make_nominal_flight(env, agent_config, steps: int):
+    """A jitted `fly(actor_params)`: one episode of `env` (build it noise-free) from the reset of
+    `key(0)` under the deterministic actor trained on `agent_config`, at most `steps` control
+    steps: the evaluation's own rollout, recording the distance to the goal and the command."""
+    controller = make_policy_controller(None, agent_config, env)
+    keys = jax.random.split(jax.random.key(0), 1)
 
     def fly(actor_params):
-        def step(state, _):
-            action = actor_critic.policy_apply(actor_params, state.obs / scale)
-            after = env.step(state, action)
-            record = dict(
-                distance=after.pipeline_state.distance,
-                action=action,
-                done=after.done,
-                termination=after.info["termination"],
-                battery_used=after.pipeline_state.battery_used,
-            )
-            return after, record
-
-        _, records = jax.lax.scan(step, env.reset(jax.random.key(0)), None, length=steps)
-        return records
+        states = jax.vmap(env.reset)(keys)
+        return rollout(env, controller, actor_params, states, keys, steps, record=FLIGHT_RECORD)
 
     return jax.jit(fly)
 
 
-def flight_summary(records: dict) -> dict:
-    """The flight of `make_nominal_flight` up to its first ended step (all of it if none)."""
-    done = np.asarray(records["done"]) > 0
-    flown = int(np.argmax(done)) + 1 if done.any() else len(done)
-    distance = np.asarray(records["distance"])[:flown]
-    action = np.asarray(records["action"])[:flown]
+def flight_summary(flight, velocity_limit) -> dict:
+    """The one episode of `make_nominal_flight`'s rollout, up to its end (all of it if none):
+    commands as fractions of `velocity_limit`."""
+    flown = int(flight.length[0])
+    distance = np.asarray(flight.records["distance"][0, 1 : flown + 1])  # row 0: the start
+    command = np.asarray(flight.records["commanded_velocity"][0, :flown])
+    command = command / np.asarray(velocity_limit)
     closest = int(np.argmin(distance))
-    end = int(np.asarray(records["termination"])[flown - 1]) if done.any() else None
     return dict(
-        flight_end=TERMINATION_NAMES[end] if end is not None else "running",
+        flight_end=TERMINATION_NAMES[int(flight.termination[0])],
         flight_steps=flown,
         flight_min_distance=float(distance[closest]),
         flight_closest_step=closest + 1,
-        flight_battery_used=float(np.asarray(records["battery_used"])[flown - 1]),
-        flight_action_mean=[round(float(v), 3) for v in action.mean(axis=0)],
-        flight_action_std=[round(float(v), 3) for v in action.std(axis=0)],
+        flight_battery_used=float(flight.battery_used[0]),
+        flight_action_mean=[round(float(v), 3) for v in command.mean(axis=0)],
+        flight_action_std=[round(float(v), 3) for v in command.std(axis=0)],
     )
 
 
@@ -141,7 +134,8 @@ def goal_rows(config: RunConfig, carry, new, evaluators, start_obs, flights=()) 
             )
             row["td_mse"] = float(jnp.mean(jnp.square(q - target)))
         if flights:
-            row.update(flight_summary(jax.device_get(flights[index](learner.actor_params))))
+            flight = jax.device_get(flights[index](learner.actor_params))
+            row.update(flight_summary(flight, config.env.velocity_limit))
         rows.append(row)
     return rows
 
@@ -177,13 +171,12 @@ def diagnose(
         for goal in config.env.goals
     ]
     nominal = config.env.without_noise()
-    scale = np.asarray(config.env.observation_scale())
     start_obs, flights = [], []
     for goal in config.env.goals:
         env = make_train_fns(replace(config, env=replace(nominal, goals=(goal,)))).env
         start_obs.append(np.asarray(env.reset(jax.random.key(0)).obs))
         if flight:
-            flights.append(make_nominal_flight(env, scale, config.env.max_episode_steps))
+            flights.append(make_nominal_flight(env, config.env, config.env.max_episode_steps))
     init_key, _ = split_seed_key(jax.random.PRNGKey(config.seed))
     carry = jax.jit(fns.init)(init_key)
     run = jax.jit(fns.run_iterations, donate_argnums=0)

@@ -19,6 +19,7 @@ from quadnav_jax.agents import Hyperparams
 from quadnav_jax.config import RunConfig, replace
 from quadnav_jax.training import checkpoint
 from quadnav_jax.training.loop import in_graph_schedule, make_train
+from quadnav_jax.training.selection import NO_EVALUATION
 
 
 def train_seeds(config: RunConfig, run_dir: Path) -> dict[str, Any]:
@@ -60,10 +61,7 @@ def train_seeds(config: RunConfig, run_dir: Path) -> dict[str, Any]:
             seed_dir, replace(config, seed=seed, num_seeds=1, run_dir=str(seed_dir))
         )
         params = jax.tree_util.tree_map(lambda x, i=index: x[i], out["best_actor_params"])
-        best_info = {
-            name: float(out[f"best_{name}"][index])
-            for name in ("eval_return", "eval_success", "eval_battery")
-        }
+        best_info = {name: float(out[f"best_{name}"][index]) for name in NO_EVALUATION}
         checkpoint.save_best(seed_dir, 0, params, best_info)
         curve = {k: np.asarray(v[index]) for k, v in out["curve"].items()}
         # The actor at the end of training: the curve's last evaluation flew this very actor.
