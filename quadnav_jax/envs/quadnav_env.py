@@ -92,6 +92,11 @@ class QuadNavEnv(Env):
             config.battery_capacity if self.energy is None else self.energy.initial_battery()
         )
         self.controller = VelocityController(self.spec, config.controller)
+        # The substeps of one env (controller + physics) as a jitted function of its own: JAX
+        # traces it once per process and shape, and every program that steps this env (the
+        # training block, the periodic evaluation, the final comparison) reuses that trace under
+        # its vmap instead of tracing MJX's Python again. XLA inlines the call: same program.
+        self._fly_substeps = jax.jit(self._substeps_of_one_env)
         self.velocity_limit = jnp.asarray(config.velocity_limit)
         self._goals = jnp.asarray(config.goals)
         self._start_height = self.spec.rest_height
@@ -323,15 +328,20 @@ class QuadNavEnv(Env):
 
     def _fly(self, quad: QuadState, command: jnp.ndarray) -> SubstepFlight:
         """Run the controller and physics for the substeps of one control step (envs/substeps.py)."""
+        return self._fly_substeps(
+            quad.physics, quad.controller_integral, quad.vehicle, quad.battery, command
+        )
+
+    def _substeps_of_one_env(self, physics, controller_integral, vehicle, battery, command):
         return fly_substeps(
             self.physics,
             self.controller,
             self.energy,
             self.substeps,
-            quad.physics,
-            quad.controller_integral,
-            quad.vehicle,
-            quad.battery,
+            physics,
+            controller_integral,
+            vehicle,
+            battery,
             command,
         )
 

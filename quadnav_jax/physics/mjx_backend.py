@@ -21,12 +21,17 @@ class MjxPhysics:
         # computed from the state before the step: the same force the rigid backend adds.
         self.aero = aero_params(model_path) if body_drag else None
         self.mjx_model = mjx.put_model(self.mj_model)
+        # mjx.step as a jitted function of the state and the mass scale (the model a constant of
+        # it): the signature check below traces it once, and every env program that calls
+        # `step` then reuses that trace (MJX's Python takes about a second to trace).
+        self._mjx_step = jax.jit(self._step_with_mass_scale)
         # A state made by init_state and a state returned by step must trace to the same jitted
         # signature (no retrace): every leaf of the template needs the dtype and weak type that
         # mjx.step gives it. make_data's leaves normally already have them; checking that costs a
         # trace (eval_shape), whereas compiling and running a step (the fallback) costs seconds.
         data = mjx.make_data(self.mjx_model)
-        stepped = jax.eval_shape(lambda d: mjx.step(self.mjx_model, d), data)
+        mass_scale = jax.ShapeDtypeStruct((), jnp.float32)
+        stepped = jax.eval_shape(self._mjx_step, data, mass_scale)
 
         def signature(tree):
             return [
@@ -37,7 +42,7 @@ class MjxPhysics:
         same = jax.tree_util.tree_structure(data) == jax.tree_util.tree_structure(
             stepped
         ) and signature(data) == signature(stepped)
-        self._template = data if same else jax.jit(lambda d: mjx.step(self.mjx_model, d))(data)
+        self._template = data if same else self._mjx_step(data, jnp.ones((), jnp.float32))
 
     def init_state(
         self, position: jnp.ndarray, quat: jnp.ndarray, angular_velocity: jnp.ndarray
@@ -48,13 +53,15 @@ class MjxPhysics:
         qvel = jnp.concatenate([jnp.zeros(3), angular_velocity]).astype(template.qvel.dtype)
         return template.replace(qpos=qpos, qvel=qvel)
 
-    def _vehicle_model(self, vehicle: VehicleParams) -> mjx.Model:
+    def _step_with_mass_scale(self, state: mjx.Data, mass_scale: jnp.ndarray) -> mjx.Data:
+        """`mjx.step` of the model with the body's mass and inertia scaled by `mass_scale`."""
         body = self.spec.body_id
         model = self.mjx_model
-        return model.replace(
-            body_mass=model.body_mass.at[body].multiply(vehicle.mass_scale),
-            body_inertia=model.body_inertia.at[body].multiply(vehicle.mass_scale),
+        model = model.replace(
+            body_mass=model.body_mass.at[body].multiply(mass_scale),
+            body_inertia=model.body_inertia.at[body].multiply(mass_scale),
         )
+        return mjx.step(model, state)
 
     def step(self, state: mjx.Data, motor_thrusts: jnp.ndarray, vehicle: VehicleParams) -> mjx.Data:
         """One `mjx.step` with the rotor thrusts as actuator controls (and drag, if modelled)."""
@@ -63,7 +70,7 @@ class MjxPhysics:
             force = jnp.stack(drag_force(self.aero, state.qvel[0:3], state.qpos[3:7]))
             wrench = jnp.concatenate([force, jnp.zeros(3)]).astype(state.xfrc_applied.dtype)
             state = state.replace(xfrc_applied=state.xfrc_applied.at[self.spec.body_id].set(wrench))
-        return mjx.step(self._vehicle_model(vehicle), state)
+        return self._mjx_step(state, jnp.asarray(vehicle.mass_scale, jnp.float32))
 
     def kinematics(self, state: mjx.Data) -> Kinematics:
         """Free-joint qpos/qvel: MuJoCo gives linear velocity in world and angular in body frame."""
