@@ -26,6 +26,7 @@ class Hyperparams:
 
     actor_lr: jax.Array
     critic_lr: jax.Array
+    actor_lr_final_fraction: jax.Array
     tau: jax.Array
     gamma: jax.Array
     policy_noise: jax.Array

@@ -43,6 +43,10 @@ class AgentConfig:
     """Table 1."""
     critic_lr: float = 1e-3
     """Table 1."""
+    actor_lr_final_fraction: float = 1.0
+    """The actor's learning rate falls linearly with the training budget spent, from actor_lr
+    at the start to this fraction of it at the end (training/loop.py): late updates then move a
+    solving actor less. 1: constant, Table 1's."""
     tau: float = 0.125
     """Table 1: soft target update rate."""
     gamma: float = 0.98
@@ -105,8 +109,14 @@ class AgentConfig:
             "epsilon_decay",
             "epsilon_min",
             "preactivation_penalty",
+            "actor_lr_final_fraction",
         ):
             check_at_least_zero(f"agent.{name}", getattr(self, name))
+        if self.actor_lr_final_fraction > 1:
+            raise ConfigError(
+                f"agent.actor_lr_final_fraction={self.actor_lr_final_fraction} must be in [0, 1]: "
+                "the fraction of actor_lr left at the end of the budget"
+            )
         if self.epsilon_min > self.epsilon_start:
             raise ConfigError(
                 f"agent.epsilon_min={self.epsilon_min} must not exceed "

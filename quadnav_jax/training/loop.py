@@ -199,6 +199,21 @@ def make_train_fns(config: RunConfig) -> TrainFns:
         shapes = jax.eval_shape(updates, learner, buffer.init(dummy), jax.random.PRNGKey(0))[1]
         return learner, jax.tree_util.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), shapes)
 
+    def budget_spent(carry: TrainCarry) -> jax.Array:
+        """The fraction of the training budget (transitions, else episodes) spent, in [0, 1]."""
+        if config.total_env_steps:
+            spent = carry.vector_steps.astype(jnp.float32) * num_envs / config.total_env_steps
+        else:
+            spent = carry.episodes.astype(jnp.float32) / config.total_episodes
+        return jnp.clip(spent, 0.0, 1.0)
+
+    def with_scheduled_actor_lr(learner: LearnerState, spent: jax.Array) -> LearnerState:
+        """The learner whose actor_lr is the config's times the linear schedule at `spent` (from
+        1 to agent.actor_lr_final_fraction; exactly 1 throughout for the default fraction 1)."""
+        hp = learner.hparams
+        scale = 1.0 - (1.0 - hp.actor_lr_final_fraction) * spent
+        return learner.replace(hparams=hp.replace(actor_lr=hp.actor_lr * scale))
+
     def iteration(carry: TrainCarry) -> tuple[TrainCarry, dict]:
         carry, (stored, stats) = jax.lax.scan(env_step, carry, None, length=steps)
         # stored is [steps, num_envs, ...]; flashbax wants [num_envs, steps, ...].
@@ -209,11 +224,14 @@ def make_train_fns(config: RunConfig) -> TrainFns:
             carry.vector_steps * num_envs >= config.learning_starts
         )
         if config.updates_per_iteration > 0:
+            scheduled = with_scheduled_actor_lr(carry.learner, budget_spent(carry))
             learner, update_metrics = jax.lax.cond(
                 ready,
-                lambda: updates(carry.learner, buffer_state, update_key),
-                lambda: skipped_updates(carry.learner),
+                lambda: updates(scheduled, buffer_state, update_key),
+                lambda: skipped_updates(scheduled),
             )
+            # The carry keeps the config's hyperparameters; the schedule is applied each time.
+            learner = learner.replace(hparams=carry.learner.hparams)
             update_metrics = jax.tree_util.tree_map(jnp.mean, update_metrics)
         else:
             learner, update_metrics = carry.learner, {}

@@ -66,6 +66,7 @@ def test_preset_paper_gives_every_experiment_the_same_learner():
     paper = compose_run_config(["preset=paper"]).agent
     assert paper.actor_hidden_sizes == paper.critic_hidden_sizes == (64, 64, 64)
     assert paper.preactivation_penalty == 0.0
+    assert paper.actor_lr_final_fraction == 1.0  # Table 1's constant learning rate
     for experiment in config_groups()["experiment"]:
         assert compose_run_config([f"experiment={experiment}", "preset=paper"]).agent == paper
     goal_a = compose_run_config(["experiment=goalA"]).agent

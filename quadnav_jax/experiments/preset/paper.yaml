@@ -22,6 +22,7 @@ agent:
   actor_hidden_sizes: [64, 64, 64]
   critic_hidden_sizes: [64, 64, 64]
   preactivation_penalty: 0.0  # Algorithm 1's actor loss, whatever the experiment sets
+  actor_lr_final_fraction: 1.0  # Table 1's constant learning rate, whatever the experiment sets
   exploration: ou
   ou_theta: 0.6  # the paper's OU noise, whatever the experiment sets
   ou_sigma: 0.3

@@ -1,0 +1,100 @@
+"""agent.actor_lr_final_fraction: the actor's learning rate falls linearly with the budget spent,
+checked against the learner run at the hand-computed rate, and frozen once the budget is spent
+at a fraction of 0."""
+
+import jax
+import numpy as np
+import pytest
+
+from quadnav_jax.cli import compose_run_config
+from quadnav_jax.config import ConfigError
+from quadnav_jax.training.loop import make_train_fns
+
+# 4 envs x 3 steps = 12 transitions per iteration; the budget of 48 is spent after 4 iterations.
+SMALL = [
+    "env.physics=rigid",
+    "num_envs=4",
+    "env_steps_per_iteration=3",
+    "updates_per_iteration=2",
+    "batch_size=8",
+    "buffer_size=256",
+    "learning_starts=8",
+    "env.max_episode_steps=6",
+    "total_env_steps=48",
+]
+ACTOR_LR = 1e-3  # large enough that one update visibly moves the actor
+
+
+def _fns(*overrides):
+    return make_train_fns(compose_run_config([*SMALL, f"agent.actor_lr={ACTOR_LR}", *overrides]))
+
+
+def _leaves(tree):
+    return [np.asarray(x) for x in jax.tree_util.tree_leaves(tree)]
+
+
+def _iterate(fns, carry, count):
+    step = jax.jit(fns.iteration)
+    for _ in range(count):
+        carry, _ = step(carry)
+    return carry
+
+
+def test_the_rate_at_half_the_budget_is_the_hand_computed_one():
+    """From the same carry (6 of 12 vector steps into the budget after the iteration's env steps:
+    spent = 0.5), fraction 0.2 updates the actor as a constant rate of ACTOR_LR x (1 - 0.8 x 0.5)."""
+    scheduled = _fns("agent.actor_lr_final_fraction=0.2")
+    carry = _iterate(scheduled, jax.jit(scheduled.init)(jax.random.PRNGKey(0)), 1)
+    after, _ = jax.jit(scheduled.iteration)(carry)
+
+    constant = _fns(f"agent.actor_lr={ACTOR_LR * 0.6}")
+    hand = carry.replace(
+        learner=carry.learner.replace(
+            hparams=carry.learner.hparams.replace(
+                actor_lr=np.float32(ACTOR_LR * 0.6), actor_lr_final_fraction=np.float32(1.0)
+            )
+        )
+    )
+    expected, _ = jax.jit(constant.iteration)(hand)
+
+    moved = [
+        np.max(np.abs(a - b))
+        for a, b in zip(_leaves(after.learner.actor_params), _leaves(carry.learner.actor_params))
+    ]
+    assert max(moved) > 1e-6  # the actor did update in this iteration
+    for got, want in zip(
+        _leaves(after.learner.actor_params), _leaves(expected.learner.actor_params), strict=True
+    ):
+        np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-9)
+    # The carry keeps the configured rate; the schedule is applied at each update, not stored.
+    assert float(after.learner.hparams.actor_lr) == pytest.approx(ACTOR_LR)
+
+
+def test_fraction_zero_freezes_the_actor_once_the_budget_is_spent():
+    fns = _fns("agent.actor_lr_final_fraction=0")
+    carry = _iterate(fns, jax.jit(fns.init)(jax.random.PRNGKey(1)), 3)
+    spent = _iterate(fns, carry, 2)  # iterations 4 and 5: spent = 1 (clipped past the budget)
+    later = _iterate(fns, spent, 1)
+    for a, b in zip(
+        _leaves(later.learner.actor_params), _leaves(spent.learner.actor_params), strict=True
+    ):
+        np.testing.assert_array_equal(a, b)
+    critic_moved = [
+        np.max(np.abs(a - b))
+        for a, b in zip(_leaves(later.learner.critic_params), _leaves(spent.learner.critic_params))
+    ]
+    assert max(critic_moved) > 0  # the critics still learn
+    # ... while at the default (constant rate) the same iteration moves the actor.
+    constant = _fns()
+    carry = _iterate(constant, jax.jit(constant.init)(jax.random.PRNGKey(1)), 5)
+    moved = _iterate(constant, carry, 1)
+    assert any(
+        np.max(np.abs(a - b)) > 0
+        for a, b in zip(_leaves(moved.learner.actor_params), _leaves(carry.learner.actor_params))
+    )
+
+
+@pytest.mark.parametrize("value", ["-0.1", "1.5"])
+def test_a_fraction_outside_zero_one_is_refused(value):
+    with pytest.raises(ConfigError, match="actor_lr_final_fraction"):
+        compose_run_config([*SMALL, f"agent.actor_lr_final_fraction={value}"])
