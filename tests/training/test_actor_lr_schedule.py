@@ -5,28 +5,20 @@ at a fraction of 0."""
 import jax
 import numpy as np
 import pytest
+from small_run import SMALL_RUN
 
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import ConfigError
 from quadnav_jax.training.loop import make_train_fns
 
-# 4 envs x 3 steps = 12 transitions per iteration; the budget of 48 is spent after 4 iterations.
-SMALL = [
-    "env.physics=rigid",
-    "num_envs=4",
-    "env_steps_per_iteration=3",
-    "updates_per_iteration=2",
-    "batch_size=8",
-    "buffer_size=256",
-    "learning_starts=8",
-    "env.max_episode_steps=6",
-    "total_env_steps=48",
-]
+# SMALL_RUN: 12 transitions per iteration, so its budget of 48 is spent after 4 iterations.
 ACTOR_LR = 1e-3  # large enough that one update visibly moves the actor
 
 
 def _fns(*overrides):
-    return make_train_fns(compose_run_config([*SMALL, f"agent.actor_lr={ACTOR_LR}", *overrides]))
+    return make_train_fns(
+        compose_run_config([*SMALL_RUN, f"agent.actor_lr={ACTOR_LR}", *overrides])
+    )
 
 
 def _leaves(tree):
@@ -97,4 +89,4 @@ def test_fraction_zero_freezes_the_actor_once_the_budget_is_spent():
 @pytest.mark.parametrize("value", ["-0.1", "1.5"])
 def test_a_fraction_outside_zero_one_is_refused(value):
     with pytest.raises(ConfigError, match="actor_lr_final_fraction"):
-        compose_run_config([*SMALL, f"agent.actor_lr_final_fraction={value}"])
+        compose_run_config([*SMALL_RUN, f"agent.actor_lr_final_fraction={value}"])

@@ -4,25 +4,14 @@ and each lane is the run that the config with that value trains."""
 import jax
 import jax.numpy as jnp
 import numpy as np
+from small_run import SMALL_RUN
 
 from quadnav_jax.agents import Hyperparams
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import replace
 from quadnav_jax.training.loop import make_train
 
-SMALL = [
-    "env.physics=rigid",
-    "num_envs=4",
-    "env_steps_per_iteration=3",
-    "updates_per_iteration=2",
-    "batch_size=8",
-    "buffer_size=256",
-    "learning_starts=8",
-    "env.max_episode_steps=6",
-    "eval_episodes=2",
-    "eval_every_episodes=4",
-    "total_env_steps=48",
-]
+SMALL = [*SMALL_RUN, "eval_episodes=2", "eval_every_episodes=4"]
 TAUS = (0.05, 0.5)
 COMPILE_EVENT = "/jax/core/compile/backend_compile_duration"
 

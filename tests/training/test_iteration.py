@@ -7,6 +7,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from small_run import SMALL_RUN
 
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.training.driver import train_single
@@ -18,19 +19,7 @@ from quadnav_jax.training.loop import (
 )
 from quadnav_jax.training.selection import best_evaluation_index
 
-SMALL = [
-    "env.physics=rigid",
-    "num_envs=4",
-    "env_steps_per_iteration=3",
-    "updates_per_iteration=2",
-    "batch_size=8",
-    "buffer_size=256",
-    "learning_starts=8",
-    "env.max_episode_steps=6",
-    "eval_episodes=2",
-    "eval_every_episodes=2",
-    "total_env_steps=48",
-]
+SMALL = [*SMALL_RUN, "eval_episodes=2", "eval_every_episodes=2"]
 
 
 @pytest.fixture(scope="module")
