@@ -95,7 +95,8 @@ class QuadNavEnv(Env):
         # The substeps of one env (controller + physics) as a jitted function of its own: JAX
         # traces it once per process and shape, and every program that steps this env (the
         # training block, the periodic evaluation, the final comparison) reuses that trace under
-        # its vmap instead of tracing MJX's Python again. XLA inlines the call: same program.
+        # its vmap instead of tracing MJX's Python again. XLA inlines the call (training stays
+        # bit-identical).
         self._fly_substeps = jax.jit(self._substeps_of_one_env)
         self.velocity_limit = jnp.asarray(config.velocity_limit)
         self._goals = jnp.asarray(config.goals)
