@@ -93,7 +93,7 @@ class QuadNavEnv(Env):
         )
         self.controller = VelocityController(self.spec, config.controller)
         # The substeps of one env (controller + physics) as a jitted function of its own: JAX
-        # traces it once per process and shape, and every program that steps this env (the
+        # traces it once per env object and shape, and every program that steps this env (the
         # training block, the periodic evaluation, the final comparison) reuses that trace under
         # its vmap instead of tracing MJX's Python again. XLA inlines the call (training stays
         # bit-identical).
