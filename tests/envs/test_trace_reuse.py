@@ -1,4 +1,4 @@
-"""The substeps of one env are traced once per process: every program that steps the env (the
+"""The substeps of one env are traced once per env object: every program that steps the env (the
 training block, the evaluations, the final comparison: here two programs of different batch and
 loop shapes) reuses the trace under its own vmap, and MJX's step is traced once, at the backend's
 construction. Counted by wrapping the Python functions, i.e. by how often JAX calls them."""

@@ -25,6 +25,13 @@ def _leaves(tree):
     return [np.asarray(x) for x in jax.tree_util.tree_leaves(tree)]
 
 
+def _largest_change(new, old) -> float:
+    """The largest absolute difference of any parameter between two parameter trees."""
+    return max(
+        float(np.max(np.abs(a - b))) for a, b in zip(_leaves(new), _leaves(old), strict=True)
+    )
+
+
 def _iterate(fns, carry, count):
     step = jax.jit(fns.iteration)
     for _ in range(count):
@@ -49,11 +56,8 @@ def test_the_rate_at_half_the_budget_is_the_hand_computed_one():
     )
     expected, _ = jax.jit(constant.iteration)(hand)
 
-    moved = [
-        np.max(np.abs(a - b))
-        for a, b in zip(_leaves(after.learner.actor_params), _leaves(carry.learner.actor_params))
-    ]
-    assert max(moved) > 1e-6  # the actor did update in this iteration
+    # the actor did update in this iteration
+    assert _largest_change(after.learner.actor_params, carry.learner.actor_params) > 1e-6
     for got, want in zip(
         _leaves(after.learner.actor_params), _leaves(expected.learner.actor_params), strict=True
     ):
@@ -71,19 +75,13 @@ def test_fraction_zero_freezes_the_actor_once_the_budget_is_spent():
         _leaves(later.learner.actor_params), _leaves(spent.learner.actor_params), strict=True
     ):
         np.testing.assert_array_equal(a, b)
-    critic_moved = [
-        np.max(np.abs(a - b))
-        for a, b in zip(_leaves(later.learner.critic_params), _leaves(spent.learner.critic_params))
-    ]
-    assert max(critic_moved) > 0  # the critics still learn
+    # the critics still learn
+    assert _largest_change(later.learner.critic_params, spent.learner.critic_params) > 0
     # ... while at the default (constant rate) the same iteration moves the actor.
     constant = _fns()
     carry = _iterate(constant, jax.jit(constant.init)(jax.random.PRNGKey(1)), 5)
     moved = _iterate(constant, carry, 1)
-    assert any(
-        np.max(np.abs(a - b)) > 0
-        for a, b in zip(_leaves(moved.learner.actor_params), _leaves(carry.learner.actor_params))
-    )
+    assert _largest_change(moved.learner.actor_params, carry.learner.actor_params) > 0
 
 
 @pytest.mark.parametrize("value", ["-0.1", "1.5"])
