@@ -24,7 +24,7 @@ The file is one JSON object:
     rows        the figures;  notes (optional): one line of context (a peer's version, ...)
 
 `<date>` is the UTC day (YYYYMMDD) and `<device>` a slug of the card (`nvidia-h100`) or of the
-CPU (`cpu-2core`): a second run on the same day and device replaces that day's file, so the
+CPU's vendor and cores (`cpu-intel-2core`, `cpu-amd-2core`): a second run on the same day and device replaces that day's file, so the
 folder keeps one file per day and machine. A benchmark split over several calls (one device call
 has a time limit) takes `--merge` (`add_merge_option`) and passes its rows through
 `merge_with_todays_file` before write_rows: the earlier calls' rows that this call does not rerun
@@ -137,10 +137,19 @@ def machine() -> dict:
     )
 
 
+# Vendors a CPU slug names. Two CPUs of one core count but another vendor differ 2-4x in speed
+# and in the last bits of XLA's CPU code, so their figures must not share a day's file.
+CPU_VENDORS = ("intel", "amd", "apple", "ampere", "arm")
+
+
 def device_slug(info: dict) -> str:
-    """'NVIDIA H100 80GB HBM3' -> 'nvidia-h100' (memory size and type dropped); CPU: 'cpu-2core'."""
+    """'NVIDIA H100 80GB HBM3' -> 'nvidia-h100' (memory size and type dropped); a CPU: its
+    vendor and cores, 'Intel(R) Xeon(R) Processor' on 2 cores -> 'cpu-intel-2core'
+    ('cpu-2core' where the model names no vendor of CPU_VENDORS)."""
     if not info.get("accelerator"):
-        return f"cpu-{info['cores']}core"
+        model = info.get("cpu", "").lower()
+        vendor = next((v for v in CPU_VENDORS if re.search(rf"\b{v}\b", model)), None)
+        return "-".join(["cpu", *([vendor] if vendor else []), f"{info['cores']}core"])
     slug = re.sub(r"[^a-z0-9]+", "-", info["accelerator"].lower()).strip("-")
     return re.split(r"-\d+gb\b", slug)[0]
 

@@ -56,6 +56,12 @@ def test_device_slug():
     assert record.device_slug(dict(card, accelerator="NVIDIA H100 80GB HBM3")) == "nvidia-h100"
     assert record.device_slug(dict(card, accelerator="NVIDIA H200")) == "nvidia-h200"
     assert record.device_slug(dict(cores=2, accelerator=None)) == "cpu-2core"
+    # The CPU's vendor is part of the slug: an Intel and an AMD day must not share a file.
+    cpu = dict(cores=2, accelerator=None)
+    assert record.device_slug(dict(cpu, cpu="Intel(R) Xeon(R) Processor")) == "cpu-intel-2core"
+    assert record.device_slug(dict(cpu, cpu="AMD EPYC 7B13 64-Core Processor")) == "cpu-amd-2core"
+    assert record.device_slug(dict(cpu, cpu="x86_64 (model not recorded)")) == "cpu-2core"
+    assert record.device_slug(dict(cpu, cores=4, cpu="AMD EPYC")) == "cpu-amd-4core"
 
 
 def test_write_rows_writes_the_schema(tmp_path):
@@ -73,7 +79,8 @@ def test_write_rows_writes_the_schema(tmp_path):
     cores = len(os.sched_getaffinity(0))
     assert data["machine"]["cores"] == cores and data["machine"]["cpu"]
     if jax.devices()[0].platform == "cpu":
-        assert data["machine"]["accelerator"] is None and device == f"cpu-{cores}core"
+        assert data["machine"]["accelerator"] is None
+        assert device == record.device_slug(data["machine"]) and device.endswith(f"-{cores}core")
     else:
         assert data["machine"]["accelerator"] == jax.devices()[0].device_kind
         assert device == record.device_slug(data["machine"]) and not device.startswith("cpu")

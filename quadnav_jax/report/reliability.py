@@ -63,7 +63,7 @@ class ResultFile:
 
     path: Path
     device: str
-    """The device part of the file name, e.g. cpu-2core, nvidia-h100."""
+    """The device part of the file name, e.g. cpu-intel-2core, nvidia-h100."""
     day: str
     """YYYY-MM-DD, from the file name."""
     machine: str
@@ -99,7 +99,9 @@ def _machine(record: Mapping[str, Any]) -> str:
     if machine.get("accelerator"):
         count = machine.get("accelerator_count", 1)
         return machine["accelerator"] + (f" x{count}" if count > 1 else "")
-    return f"CPU, {machine.get('cores', '?')} cores"
+    # The model, where recorded: seeds train differently on another vendor's CPU.
+    model = f" ({machine['cpu']})" if machine.get("cpu") else ""
+    return f"CPU{model}, {machine.get('cores', '?')} cores"
 
 
 def read_result_files(folder: str | Path) -> list[ResultFile]:

@@ -293,7 +293,7 @@ def test_goals_a_seed_never_reaches(tmp_path):
     write_file(tmp_path, "20261216_cpu-2core.json", [row])
     text = reliability_section(tmp_path / "seed_reliability")
     assert (
-        "- multigoal4 (CPU, 2 cores, 2026-12-16), goals a seed never reaches (0% of its episodes "
+        "- multigoal4 (CPU (test cpu), 2 cores, 2026-12-16), goals a seed never reaches (0% of its episodes "
         "to that goal). best actor: seed 0: [5, -10, 2] [-10, -5, 4]. final actor: seed 0: "
         "[-10, -5, 4]." in text
     )
