@@ -25,10 +25,10 @@ The file is one JSON object:
 
 `<date>` is the UTC day (YYYYMMDD) and `<device>` a slug of the card (`nvidia-h100`) or of the
 CPU's vendor and cores (`cpu-intel-2core`, `cpu-amd-2core`): a second run on the same day and
-device replaces that day's file, so the folder keeps one file per day and machine. A benchmark split over several calls (one device call
-has a time limit) takes `--merge` (`add_merge_option`) and passes its rows through
-`merge_with_todays_file` before write_rows: the earlier calls' rows that this call does not rerun
-stay in the file, each with the `command` of its call. `python -m benchmarks.tables` turns the
+device replaces that day's file, so the folder keeps one file per day and machine. A benchmark
+split over several calls (one device call has a time limit) takes `--merge` (`add_merge_option`)
+and passes its rows through `merge_with_todays_file` before write_rows: the earlier calls' rows
+that this call does not rerun stay in the file, each with the `command` of its call. `python -m benchmarks.tables` turns the
 latest file per device into BENCHMARKS.md's tables.
 """
 
