@@ -9,7 +9,9 @@ and prints, per configuration and for each of the two actors: seeds solved (succ
 the config's `solved_success`), mean success with a 95% bootstrap interval over seeds, battery of
 the solving seeds; for a fixed set of several goals, every seed's success per goal (and the goals
 a seed never reaches); the seeds whose final actor lost what the best one solved; transitions at
-each seed's first periodic evaluation at or above `solved_success`; compile and train wall time.
+each seed's first periodic evaluation at or above `solved_success`, and how many of its later
+periodic evaluations fell below it again (a learner that flips across the goal, seen while it
+trains rather than only at the end); compile and train wall time.
 
     python -m benchmarks.seed_reliability --num-seeds 16 --runs "" "env.physics=rigid"
     python -m benchmarks.seed_reliability --num-seeds 2 --experiments goalA --runs "preset=tiny"
@@ -91,6 +93,16 @@ def actor_figures(config: RunConfig, episodes: dict, seeds: list[int], goals: li
     return figures
 
 
+def evaluations_lost_after_solving(curve_success: np.ndarray, solved: float) -> list[int]:
+    """Per seed (rows of `curve_success`, [seeds, evaluations]), the periodic evaluations below
+    `solved` after that seed's first one at or above it; 0 for a seed that never solved."""
+    lost = []
+    for curve in np.asarray(curve_success):
+        reached = np.flatnonzero(curve >= solved)
+        lost.append(int(np.sum(curve[reached[0] + 1 :] < solved)) if reached.size else 0)
+    return lost
+
+
 def run_config(
     overrides: list[str], num_seeds: int, first_seed: int, experiment: str | None = None
 ) -> dict:
@@ -150,6 +162,12 @@ def run_config(
         ],
         first_solve_transitions=first_solve,
         first_solve_median=float(np.median(solving)) if solving else None,
+        evaluations_lost_after_solving=evaluations_lost_after_solving(
+            curve_success, config.solved_success
+        ),
+        # Every seed's periodic evaluations: the learning curves behind the two figures above.
+        eval_transitions=[int(t) for t in transitions[0]],
+        eval_success_per_seed=[[round(float(v), 3) for v in curve] for curve in curve_success],
         total_transitions=int(transitions[0][-1]),
         compile_s=compile_s,
         train_s=train_s,
@@ -171,7 +189,8 @@ def print_table(rows: list[dict]) -> None:
     print(
         "\nexperiment | configuration | solved best / final | success best [95% CI] "
         "| success final [95% CI] | collapsed seeds | battery best (solved) "
-        "| median first solved (transitions) | compile s | train s"
+        "| median first solved (transitions) | evaluations lost after solving, per seed "
+        "| compile s | train s"
     )
     for r in rows:
         firsts = [f for f in r["first_solve_transitions"] if f is not None]
@@ -181,7 +200,8 @@ def print_table(rows: list[dict]) -> None:
             f"{r['experiment']} | {r['overrides'] or '(defaults)'} | "
             f"{r['seeds_solved']}/{r['num_seeds']} / {r['final_seeds_solved']}/{r['num_seeds']} | "
             f"{_interval(r, '')} | {_interval(r, 'final_')} | {r['collapsed_seeds'] or '-'} | "
-            f"{battery} | {median} ({len(firsts)} seeds) | {r['compile_s']:.0f} | {r['train_s']:.0f}"
+            f"{battery} | {median} ({len(firsts)} seeds) | {r['evaluations_lost_after_solving']} | "
+            f"{r['compile_s']:.0f} | {r['train_s']:.0f}"
         )
     for r in rows:
         if not r["goals"]:

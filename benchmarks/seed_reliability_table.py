@@ -1,6 +1,7 @@
 """BENCHMARKS.md's seed-reliability table (benchmarks/tables.py): per configuration the best and
 the final actor's seeds solved and success over seeds, then, for the multi-goal rows, the goals
-each seed never reached. Rows written before the final actor was tested show '-' there."""
+each seed never reached. Rows written before the final actor was tested, or before the evaluations
+lost after solving were counted, show '-' there."""
 
 from __future__ import annotations
 
@@ -30,6 +31,15 @@ def _collapsed(row: dict) -> str:
     return ", ".join(str(s) for s in row["collapsed_seeds"]) or "none"
 
 
+def _lost(row: dict) -> str:
+    """'seed: evaluations' for each seed whose periodic evaluation fell below solved after its
+    first solve ('none' if no seed's did; '-' for rows written before it was counted)."""
+    if "evaluations_lost_after_solving" not in row:
+        return "-"
+    lost = zip(row["seeds"], row["evaluations_lost_after_solving"])
+    return ", ".join(f"{seed}: {count}" for seed, count in lost if count) or "none"
+
+
 def _never_reached(row: dict) -> str | None:
     """One line per multi-goal row: the goals each seed's best and final actor never reached."""
     if not row.get("goals"):
@@ -56,6 +66,7 @@ def render_seed_reliability(rows: list[dict]) -> list[str]:
             _success(r, ""),
             _success(r, "final_"),
             _collapsed(r),
+            _lost(r),
             _num(r.get("battery_solved_mean")),
             "-" if r.get("first_solve_median") is None else f"{r['first_solve_median']:,.0f}",
             _num(r.get("compile_s"), 0),
@@ -74,6 +85,7 @@ def render_seed_reliability(rows: list[dict]) -> list[str]:
                 "success over seeds, best [95% CI]",
                 "success over seeds, final [95% CI]",
                 "solved by best, not by final",
+                "seed: periodic evaluations lost after its first solve",
                 "battery, solving seeds (best)",
                 "median transitions to the first solved evaluation",
                 "compile s",

@@ -7,7 +7,12 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from benchmarks.seed_reliability import actor_figures, default_experiments
+from benchmarks.seed_reliability import (
+    actor_figures,
+    default_experiments,
+    evaluations_lost_after_solving,
+)
+from benchmarks.seed_reliability_table import render_seed_reliability
 from quadnav_jax.config import RunConfig
 
 GOALS = [[-10.0, 10.0, 3.0], [5.0, -10.0, 2.0], [10.0, 10.0, 2.5]]
@@ -73,3 +78,41 @@ def test_merge_keeps_the_rows_a_later_call_does_not_rerun(tmp_path):
     ]
     assert notes.startswith("Rows of 2 calls")
     assert merge_with_todays_file(second, tmp_path / "empty") == (second, None)
+
+
+def test_evaluations_lost_after_solving_counts_each_later_miss():
+    """By hand: seed 0 solves at the 2nd evaluation and falls below at the 3rd and 5th (2);
+    seed 1 never solves (0); seed 2 solves at the last (0); seed 3 holds from the 1st (0).
+    0.989 is below 0.99: the count uses the same threshold as the first solve."""
+    curve = np.asarray(
+        [
+            [0.0, 1.0, 0.0, 1.0, 0.989, 1.0],
+            [0.0, 0.5, 0.9, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.99],
+            [1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+        ]
+    )
+    assert evaluations_lost_after_solving(curve, 0.99) == [2, 0, 0, 0]
+
+
+def _lost_column(row: dict) -> str:
+    """The cell of the evaluations-lost column in the rendered table of one row."""
+    header, _, line = render_seed_reliability([row])[0].splitlines()
+    cells = lambda text: [c.strip() for c in text.strip().strip("|").split("|")]  # noqa: E731
+    return dict(zip(cells(header), cells(line)))[
+        "seed: periodic evaluations lost after its first solve"
+    ]
+
+
+def test_the_table_names_the_seeds_that_lost_a_solved_evaluation():
+    row = dict(
+        experiment="goalA",
+        overrides="",
+        num_seeds=3,
+        seeds=[4, 5, 6],
+        evaluations_lost_after_solving=[0, 3, 1],
+    )
+    assert _lost_column(row) == "5: 3, 6: 1"
+    assert _lost_column(dict(row, evaluations_lost_after_solving=[0, 0, 0])) == "none"
+    older = {k: v for k, v in row.items() if k != "evaluations_lost_after_solving"}
+    assert _lost_column(older) == "-"
