@@ -141,17 +141,21 @@ def test_numbers_agree_with_benchmarks_tables(tmp_path):
     """The same file through benchmarks.tables (which prints the benchmark's own figures) and
     through the report: the same solved counts, success intervals and battery."""
     write_file(tmp_path, "20261216_cpu-2core.json", [benchmark_row("env.physics=rigid")])
-    [theirs] = [
-        row for row in _cells(tables.render(tmp_path), "goalA") if row[1] == "`env.physics=rigid`"
-    ]
+    rendered = tables.render(tmp_path)
+    [header] = _cells(rendered, "experiment")
+    [row] = [row for row in _cells(rendered, "goalA") if row[1] == "`env.physics=rigid`"]
+    theirs = dict(zip(header, row))  # by column name: the benchmark's table may gain columns
     [ours] = _cells(reliability_section(tmp_path / "seed_reliability"), "goalA")
-    assert (ours[4], ours[6]) == (theirs[2], theirs[3])
-    for mine, printed in ((ours[5], theirs[4]), (ours[7], theirs[5])):
+    assert (ours[4], ours[6]) == (theirs["seeds solved, best"], theirs["seeds solved, final"])
+    for mine, printed in (
+        (ours[5], theirs["success over seeds, best [95% CI]"]),
+        (ours[7], theirs["success over seeds, final [95% CI]"]),
+    ):
         percents = [float(v) for v in re.findall(r"(\d+)%", mine)]
         fractions = [float(v) for v in re.findall(r"\d\.\d\d", printed)]
         assert len(percents) == len(fractions) == 3
         assert percents == [round(100 * f) for f in fractions]
-    assert ours[8].split(" ")[0] == theirs[7]
+    assert ours[8].split(" ")[0] == theirs["battery, solving seeds (best)"]
 
 
 def test_only_the_current_defaults_are_shown(tmp_path):
