@@ -93,13 +93,19 @@ def actor_figures(config: RunConfig, episodes: dict, seeds: list[int], goals: li
     return figures
 
 
+def first_solved_evaluation(curve: np.ndarray, solved: float) -> int | None:
+    """Index of the first periodic evaluation of one seed's `curve` at or above `solved`."""
+    reached = np.flatnonzero(np.asarray(curve) >= solved)
+    return int(reached[0]) if reached.size else None
+
+
 def evaluations_lost_after_solving(curve_success: np.ndarray, solved: float) -> list[int]:
     """Per seed (rows of `curve_success`, [seeds, evaluations]), the periodic evaluations below
     `solved` after that seed's first one at or above it; 0 for a seed that never solved."""
     lost = []
     for curve in np.asarray(curve_success):
-        reached = np.flatnonzero(curve >= solved)
-        lost.append(int(np.sum(curve[reached[0] + 1 :] < solved)) if reached.size else 0)
+        first = first_solved_evaluation(curve, solved)
+        lost.append(0 if first is None else int(np.sum(curve[first + 1 :] < solved)))
     return lost
 
 
@@ -134,11 +140,9 @@ def run_config(
     figures = {actor: actor_figures(config, episodes[actor], seeds, goals) for actor in ACTORS}
     curve_success = np.asarray(out["curve"]["eval_success"])  # [seeds, evals]
     transitions = np.asarray(out["curve"]["transitions"])
+    firsts = [first_solved_evaluation(curve, config.solved_success) for curve in curve_success]
     first_solve = [
-        int(transitions[i][np.argmax(curve_success[i] >= config.solved_success)])
-        if np.any(curve_success[i] >= config.solved_success)
-        else None
-        for i in range(num_seeds)
+        None if first is None else int(transitions[i][first]) for i, first in enumerate(firsts)
     ]
     solving = [f for f in first_solve if f is not None]
     best, final = figures["best"], figures["final"]
