@@ -70,7 +70,7 @@ def episodes(flight):
 
 def test_pid2_reaches_goal_a_within_the_battery(episodes, record_property):
     pid2 = episodes["pid2"]
-    record_property("pid2_battery_used", round(float(pid2["battery_used"]), 2))
+    record_property("pid2_battery_used", round(pid2["battery_used"], 2))
     assert pid2["termination"] == SUCCESS
     assert pid2["battery_used"] < 200.0  # it would also succeed with the battery terminal on
     assert pid2["final_distance"] < 0.5
@@ -78,8 +78,8 @@ def test_pid2_reaches_goal_a_within_the_battery(episodes, record_property):
 
 def test_pid1_reaches_goal_a_only_without_the_battery_limit(episodes, record_property):
     pid1, pid2 = episodes["pid1"], episodes["pid2"]
-    record_property("pid1_battery_used", round(float(pid1["battery_used"]), 2))
-    record_property("pid1_steps", int(pid1["steps"]))
+    record_property("pid1_battery_used", round(pid1["battery_used"], 2))
+    record_property("pid1_steps", pid1["steps"])
     assert pid1["termination"] == SUCCESS
     # More than the 200-unit capacity of section 4.1: with the battery terminal PID1 runs dry just
     # before the goal (measured: 201 at 75 steps, 0.58 m short).
@@ -89,13 +89,13 @@ def test_pid1_reaches_goal_a_only_without_the_battery_limit(episodes, record_pro
     empty = int(np.argmax(pid1["used"] >= 200.0))
     short = pid1["distance"][empty]
     print(f"\npid1 spends 200 units at step {empty + 1}, {short:.3f} m from goal A")
-    record_property("pid1_distance_when_empty", round(float(short), 3))
+    record_property("pid1_distance_when_empty", round(short, 3))
     assert 0.5 < short < 1.0
 
 
 def test_straight_line_reference_is_cheapest(episodes, record_property):
     line = episodes["straight_line"]
-    record_property("straight_line_battery_used", round(float(line["battery_used"]), 2))
+    record_property("straight_line_battery_used", round(line["battery_used"], 2))
     assert line["termination"] == SUCCESS
     # Below the analytic 139.5 of docs/task.md (the 0.5 m goal radius and the gentle take-off save a
     # little), and well below both PIDs: per metre, flying at the limit is cheapest (eq. 3).

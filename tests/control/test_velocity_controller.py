@@ -60,7 +60,7 @@ def test_velocity_step_is_tracked(flight, record_property, name, axis, target, h
         + ", ".join(f"{k}={v:.3f}" for k, v in response.items())
     )
     for key, value in response.items():
-        record_property(f"{name}_{key}", round(float(value), 4))
+        record_property(f"{name}_{key}", round(value, 4))
     max_settle, max_overshoot, max_rise = BOUNDS[name]
     assert response["settling_time"] < max_settle
     assert response["overshoot"] < max_overshoot
@@ -97,8 +97,8 @@ def test_hover_holds_altitude(flight, record_property):
         f"\nhover after climbing to {switch:.3f} m: braking overshoot {braking:.4f} m, then z held "
         f"within {hold_band:.4f} m for 8 s (final |vz| {final_speed:.4f} m/s), max xy drift {drift:.2e} m"
     )
-    record_property("hover_braking_overshoot_m", round(float(braking), 4))
-    record_property("hover_hold_band_m", round(float(hold_band), 4))
+    record_property("hover_braking_overshoot_m", round(braking, 4))
+    record_property("hover_hold_band_m", round(hold_band, 4))
     assert 1.5 < switch < 2.5
     assert 0 < braking < 0.35
     assert hold_band < 0.1

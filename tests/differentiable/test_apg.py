@@ -52,8 +52,8 @@ def test_apg_lowers_the_cost_and_the_run_dir_loads(tmp_path, record_property):
     )
     after = evaluate_cost(env, run_config.env, actor, held_out, 8, EVAL_STEPS, progress_cost)
     print(f"\nheld-out before {before}\nheld-out after  {after}")
-    record_property("held_out_cost_random", round(float(before["cost"]), 2))
-    record_property("held_out_cost_apg", round(float(after["cost"]), 2))
+    record_property("held_out_cost_random", round(before["cost"], 2))
+    record_property("held_out_cost_apg", round(after["cost"], 2))
     assert after["cost"] < before["cost"] - 20.0
     assert after["final_distance"] < before["final_distance"] - 5.0
 

@@ -38,8 +38,8 @@ def test_tuning_lowers_the_battery_on_held_out_episodes(pid_flight, record_prope
         pid_flight.env, log_gains(gains), held_out, 2, pid_flight.batch, pid_flight.num_steps
     )
     print(f"\ntuned gains {gains}\nheld-out before {before}\nheld-out after  {after}")
-    record_property("held_out_battery_pid2", round(float(before["battery_used"]), 2))
-    record_property("held_out_battery_tuned", round(float(after["battery_used"]), 2))
+    record_property("held_out_battery_pid2", round(before["battery_used"], 2))
+    record_property("held_out_battery_tuned", round(after["battery_used"], 2))
     assert before["success_rate"] == 1.0 and after["success_rate"] == 1.0
     assert after["battery_used"] < before["battery_used"] - 10.0
     assert after["cost"] < before["cost"]
