@@ -45,6 +45,7 @@ KEYS = (
     "final_eval_episodes",
     "solved_success",
     "target_success",
+    "target_battery",
     "progress_bar",
     "compilation_cache_dir",
 )

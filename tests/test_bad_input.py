@@ -103,6 +103,12 @@ CASES = [
         "target_success=2.0 must be a probability in [0, 1]",
     ),
     (
+        "target_battery=-1",
+        "target_battery=-1",
+        "train",
+        "target_battery=-1.0 must be a finite number >= 0",
+    ),
+    (
         "critic_lr=1e30",
         "agent.critic_lr=1e30",
         "train",

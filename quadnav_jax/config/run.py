@@ -17,6 +17,7 @@ from quadnav_jax.config.env import EnvConfig
 from quadnav_jax.config.tools import BraxConfig, ReportConfig, VideoConfig
 from quadnav_jax.config.validation import (
     ConfigError,
+    check_at_least_zero,
     check_choice,
     check_positive,
     check_probability,
@@ -99,6 +100,9 @@ class RunConfig:
     """A periodic evaluation at or above this success rate counts as solved (time to solve)."""
     target_success: float = 1.0
     """Stop early once a periodic evaluation reaches this success rate (0: never before budget)."""
+    target_battery: float = 0.0
+    """With target_success, stop early only at an evaluation whose episodes that reached the goal
+    used at most this much battery on average (0: success alone decides)."""
     best_actor_by: str = "return"
     """Which periodic evaluation's actor is kept as the best: return (the highest mean return, our
     reading of the paper) or success_battery (the highest success, then the least battery; goal A
@@ -182,6 +186,7 @@ class RunConfig:
         check_positive("checkpoint_every_seconds", self.checkpoint_every_seconds)
         for name in ("her_relabel_prob", "solved_success", "target_success"):
             check_probability(name, getattr(self, name))
+        check_at_least_zero("target_battery", self.target_battery)
         check_choice("best_actor_by", self.best_actor_by, BEST_ACTOR_RULES)
         self._check_replay_sizes()
 

@@ -29,7 +29,7 @@ from quadnav_jax.training.loop import (
 )
 from quadnav_jax.training.loop_checkpoints import LoopCheckpoints
 from quadnav_jax.training.programs import RunPrograms, compile_work, count_compile_work
-from quadnav_jax.training.selection import improves
+from quadnav_jax.training.selection import improves, reaches_target
 
 
 class _StopFlag:
@@ -221,7 +221,7 @@ def train_single(
                     f"success {summary['eval_success']:.0%}, battery {summary['eval_battery']:.1f}",
                     file=sys.stdout,
                 )
-                if config.target_success > 0 and summary["eval_success"] >= config.target_success:
+                if reaches_target(config.target_success, config.target_battery, summary):
                     status = "solved"
                     break
             if (

@@ -1,5 +1,6 @@
 """Which periodic evaluation's actor a run keeps as its best (`RunConfig.best_actor_by`): one rule
-for the Python loop (`training.driver`) and the in-graph scan (`training.loop.make_train`)."""
+for the Python loop (`training.driver`) and the in-graph scan (`training.loop.make_train`); and
+which evaluation ends the Python loop early (`RunConfig.target_success`, `target_battery`)."""
 
 from __future__ import annotations
 
@@ -40,3 +41,13 @@ def best_evaluation_index(rule: str, curve: dict[str, Any]) -> int:
         if improves(rule, summary, best):
             best, index = summary, i
     return index
+
+
+def reaches_target(target_success: float, target_battery: float, summary: dict[str, Any]) -> bool:
+    """Whether the periodic evaluation `summary` ends training early: its success is at least
+    `target_success` (> 0), and, where `target_battery` is set (> 0), its episodes that reached
+    the goal used at most that much battery on average. Without the battery condition a run
+    stops on its first actor to reach the goal, however costly its flight."""
+    if target_success <= 0 or summary["eval_success"] < target_success:
+        return False
+    return target_battery <= 0 or summary["eval_battery"] <= target_battery

@@ -75,20 +75,21 @@ def test_preset_paper_gives_every_experiment_the_same_learner():
 
 def test_goal_a_without_the_battery_is_goal_a_but_for_the_battery():
     """Section 4.2's comparison changes one thing: goalA_nobattery composes goalA's file (goal,
-    networks, pre-tanh penalty) and differs from it only in the battery's three roles and in what
-    its learner observes (the unit vector toward the goal, a layer-normed critic) and, of the
-    run, in its name and in how its best actor is chosen (by return, never by the battery it does
-    not know); the report's reading of the experiment files sees goalA's goal there too."""
+    networks, pre-tanh penalty, the unit vector toward the goal) and differs from it only in the
+    battery's three roles and its layer-normed critic and, of the run, in its name, in how its
+    best actor is chosen (by return, never by the battery it does not know) and in stopping early
+    on success alone; the report's reading of the experiment files sees goalA's goal there too."""
     goal_a = compose_run_config(["experiment=goalA"])
     nobattery = compose_run_config(["experiment=goalA_nobattery"])
-    changed = {"observe_battery", "battery_terminal", "battery_in_reward", "observation"}
+    changed = {"observe_battery", "battery_terminal", "battery_in_reward"}
     env_a, env_n = dataclasses.asdict(goal_a.env), dataclasses.asdict(nobattery.env)
     assert {k for k in env_a if env_a[k] != env_n[k]} == changed
     assert dataclasses.replace(nobattery.agent, critic_layer_norm=False) == goal_a.agent
     assert nobattery.agent.critic_layer_norm
     run_a, run_n = dataclasses.asdict(goal_a), dataclasses.asdict(nobattery)
     top_level = {k for k in run_a if k not in ("env", "agent") and run_a[k] != run_n[k]}
-    assert top_level == {"name", "best_actor_by"} and nobattery.best_actor_by == "return"
+    assert top_level == {"name", "best_actor_by", "target_battery"}
+    assert nobattery.best_actor_by == "return" and nobattery.target_battery == 0.0
     reported = experiment_configs()["goalA_nobattery"]
     assert reported["env"]["goals"] == experiment_configs()["goalA"]["env"]["goals"]
     assert reported["agent"]["actor_hidden_sizes"] == list(goal_a.agent.actor_hidden_sizes)

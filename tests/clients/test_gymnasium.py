@@ -58,8 +58,10 @@ def test_spaces_come_from_the_velocity_limit_and_the_arena():
     high = env.single_observation_space.high
     np.testing.assert_array_equal(high[:6], [w + m, w + m, config.arena_z_max + m] * 2)
     assert high[6] == config.battery_capacity
-    assert env.action_space.shape == (N, 3) and env.observation_space.shape == (N, 7)
-    # eq. 1 without the battery, then the unit vector toward the goal (observation=direction)
+    # goal A observes the unit vector toward the goal after eq. 1 (observation=direction)
+    np.testing.assert_array_equal(high[7:], [1.0, 1.0, 1.0])
+    assert env.action_space.shape == (N, 3) and env.observation_space.shape == (N, 10)
+    # eq. 1 without the battery, then the unit vector toward the goal
     assert QuadNavGymEnv(load("goalA_nobattery", physics="rigid")).observation_space.shape == (9,)
 
 
@@ -83,7 +85,7 @@ def vector_env():
 def test_vector_env_terminated_or_truncated_from_the_reason(vector_env, capacity, reason):
     env = vector_env[capacity]
     obs, info = env.reset(seed=0)
-    assert obs.shape == (N, 7) and obs.dtype == np.float32 and np.all(obs[:, 6] == capacity)
+    assert obs.shape == (N, 10) and obs.dtype == np.float32 and np.all(obs[:, 6] == capacity)
     hover = np.zeros((N, 3), np.float32)
     for t in range(1, 5):
         previous = obs

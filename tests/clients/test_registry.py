@@ -39,6 +39,6 @@ def test_overrides_replace_fields_and_are_validated():
 
 def test_load_builds_the_env_of_that_config():
     env = load("goalA_nobattery", physics="rigid")
-    # eq. 1 without the battery (6), then goal - position (the experiment sets observation=relative)
+    # eq. 1 without the battery (6), then the unit vector toward the goal (goal A's observation)
     assert isinstance(env.config, EnvConfig) and env.observation_size == 9
     assert env.config == load_config("goalA_nobattery", physics="rigid")

@@ -1,7 +1,7 @@
 """Which evaluation's actor a run keeps (`best_actor_by`), against an independent reference:
 Python's own ordering of (success, -battery, return) tuples, where `max` keeps the first of equal
 keys, and the plain argmax of the return; the same rule traced under jit, in make_train's scan
-and in the Python loop's best.json."""
+and in the Python loop's best.json. Which evaluation stops the Python loop early, case by case."""
 
 import jax
 import jax.numpy as jnp
@@ -10,7 +10,12 @@ import pytest
 
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.config import ConfigError
-from quadnav_jax.training.selection import NO_EVALUATION, best_evaluation_index, improves
+from quadnav_jax.training.selection import (
+    NO_EVALUATION,
+    best_evaluation_index,
+    improves,
+    reaches_target,
+)
 
 
 def random_curve(rng: np.random.Generator, length: int) -> dict[str, np.ndarray]:
@@ -91,3 +96,29 @@ def test_goal_a_weighs_battery_and_preset_paper_keeps_the_return():
     for experiment in ("goalA", "goalA_nobattery"):
         paper = compose_run_config([f"experiment={experiment}", "preset=paper"])
         assert paper.best_actor_by == "return"
+
+
+@pytest.mark.parametrize(
+    "target_success, target_battery, success, battery, stops",
+    [
+        (1.0, 0.0, 1.0, 193.6, True),  # success alone: the first 100% evaluation, however costly
+        (1.0, 140.0, 1.0, 193.6, False),
+        (1.0, 140.0, 1.0, 140.0, True),  # at most the target
+        (1.0, 140.0, 1.0, 137.5, True),
+        (1.0, 140.0, 0.95, 137.5, False),  # too few reached the goal
+        (0.9, 140.0, 0.95, 137.5, True),
+        (0.0, 140.0, 1.0, 137.5, False),  # target_success=0: never before the budget
+    ],
+)
+def test_which_evaluation_stops_training(target_success, target_battery, success, battery, stops):
+    summary = dict(eval_success=success, eval_battery=battery, eval_return=0.0)
+    assert reaches_target(target_success, target_battery, summary) is stops
+
+
+def test_goal_a_stops_on_a_cheap_flight_and_the_others_on_success():
+    """Goal A's early stop asks for a flight within 3% of the straight line's 135.9; the agent
+    without the battery, every other experiment and preset=paper stop on success alone."""
+    assert compose_run_config(["experiment=goalA"]).target_battery == 140.0
+    for experiment in ("goalA_nobattery", "goalB", "anygoal"):
+        assert compose_run_config([f"experiment={experiment}"]).target_battery == 0.0
+    assert compose_run_config(["experiment=goalA", "preset=paper"]).target_battery == 0.0

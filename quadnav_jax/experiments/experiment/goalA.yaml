@@ -3,13 +3,13 @@
 name: goalA
 env:
   goals: [[-10.0, 10.0, 3.0]]
-  # The observation is eq. 1's alone (EnvConfig's default), unlike the other experiments with the
-  # dense reward. With the unit vector toward
-  # the goal beside it (env.observation=direction) the actor steers onto the goal, and every final
-  # actor of 5 CPU seeds solved it on both physics backends (4/5 rigid with eq. 1), but the flight
-  # costs more: 140.3 over 5 rigid seeds against 139.5, and the README command with
-  # env.physics=rigid stopped at its first 100% evaluation on an actor using 150.3 against 138.4
-  # (BENCHMARKS.md, "Findings").
+  # The unit vector toward the goal beside eq. 1, as goal B and the other dense-reward tasks. With
+  # eq. 1 alone the actor holds one command the whole flight and flips between passing the goal
+  # and reaching it: over 8 MJX seeds 7 of 8 final actors solved, and the seeds' periodic
+  # evaluations fell below 99% 39 times after their first solve; with the unit vector 8 of 8, and
+  # once, at the same battery (137.5 against 137.1; BENCHMARKS.md, "Findings").
+  # env.observation=eq1 (or preset=paper) for the paper's.
+  observation: direction
 # Networks of 2 x 64 and a small pre-tanh penalty on the actor: a third of 2 x 128's compute per
 # update, and over rigid-physics CPU seeds 0-9 every best actor and 9 final actors of 10 solve,
 # against 8 with 2 x 128 and no penalty (BENCHMARKS.md, "Findings"). goalA_nobattery composes this
@@ -21,7 +21,12 @@ agent:
 # The best actor by success, then battery used (the return ranks battery poorly), and 300k
 # transitions: over CPU seeds 0-4 the best actors flew the held-out episodes at 136.5 (rigid) and
 # 138.2 (MJX) against the straight line's 135.9; by return at 200k, 139.5 and 144.6 (BENCHMARKS.md,
-# "Findings"). A run that stops at its first 100% evaluation (target_success) keeps that actor
-# under either rule, so the README command is unchanged. preset=paper restores the return.
+# "Findings"). preset=paper restores the return.
 best_actor_by: success_battery
 total_env_steps: 300000
+# A run that stops early (the README command) stops at a 100% evaluation whose flights used at
+# most 140.0, 3% above the straight line's 135.9 (RESULTS.md). On success alone it stopped at its
+# first 100% actor, which with the unit vector flew the 100 test episodes of seed 0 at 148.4 (MJX)
+# and 193.6 (rigid); with this target at 140.7 and 138.2, 63k and 217k transitions later
+# (BENCHMARKS.md, "Findings"). preset=paper stops on success alone.
+target_battery: 140.0

@@ -15,6 +15,7 @@ total_episodes: 2500
 eval_every_episodes: 50
 eval_episodes: 10
 best_actor_by: return  # our reading of the paper's "best model"
+target_battery: 0.0  # the paper stops on no battery figure, whatever the experiment sets
 env:
   observation: eq1
 agent:
