@@ -161,8 +161,11 @@ def test_numbers_agree_with_benchmarks_tables(tmp_path):
 def test_only_the_current_defaults_are_shown(tmp_path):
     rows = [
         benchmark_row("env.physics=rigid", seeds=[0, 1, 2]),
-        # Today's default restated (goal A observes eq. 1) beside a key that changes no run.
-        benchmark_row("env.physics=rigid env.observation=eq1 compilation_cache_dir=", seeds=[3]),
+        # Today's default restated (goal A observes the unit vector) beside a key that changes
+        # no run.
+        benchmark_row(
+            "env.physics=rigid env.observation=direction compilation_cache_dir=", seeds=[3]
+        ),
         benchmark_row("env.physics=rigid agent.tau=0.005", seeds=[4]),  # another learner
         benchmark_row("env.physics=rigid", seeds=[5], total_transitions=OLD_GRID_LAST_EVALUATION),
         benchmark_row("env.physics=rigid", seeds=[6], test_episodes=20),
