@@ -2,7 +2,7 @@
 quantity (the last good checkpoint kept), overwrite=true replaces an earlier run, a budget
 too short for a periodic evaluation says so and still logs the end-of-run evaluation, and a
 failed background write of the best checkpoint neither hides the error that ended the loop nor
-goes unreported."""
+goes unreported; a run at its target success stops early only within its target battery."""
 
 from __future__ import annotations
 
@@ -134,3 +134,43 @@ def test_a_failed_best_write_alone_stops_the_run_at_its_end(tmp_path, monkeypatc
     with pytest.raises(OSError, match="disk full"):
         train_single(compose_run_config(FEW_CHECKPOINTS), tmp_path)
     assert steps and not (tmp_path / checkpoint.LOOP_STATE_FILE).exists()  # no latest after it
+
+
+@pytest.mark.parametrize("target_battery, stops_early", [(140.0, False), (160.0, True)])
+def test_a_run_at_its_target_success_stops_only_within_its_target_battery(
+    tmp_path, capsys, monkeypatch, target_battery, stops_early
+):
+    """Every periodic evaluation is made to report 100% success at battery 150 (the real
+    evaluation runs; its success and battery are replaced): under a battery target below 150
+    the run says at each evaluation why it goes on and spends its budget; under one above, it
+    stops at its first evaluation."""
+    from quadnav_jax.train import main
+    from quadnav_jax.training.programs import RunPrograms
+
+    evaluate = RunPrograms.evaluate_policy
+
+    def every_flight_reaches_the_goal_at_150(self, actor_params, eval_key):
+        return dict(evaluate(self, actor_params, eval_key), eval_success=1.0, eval_battery=150.0)
+
+    monkeypatch.setattr(RunPrograms, "evaluate_policy", every_flight_reaches_the_goal_at_150)
+    run_dir = tmp_path / "run"
+    budget = 320  # 20 iterations of 8 envs x 2 steps; episodes end within 12 steps
+    main(
+        [
+            *TINY,
+            f"total_env_steps={budget}",
+            "eval_every_episodes=8",
+            f"target_battery={target_battery}",
+            f"run_dir={run_dir}",
+        ]
+    )
+    printed = capsys.readouterr().out
+    with (run_dir / "test_curve.csv").open() as handle:
+        transitions = [int(row["transitions"]) for row in csv.DictReader(handle)]
+    waited = f"(above target_battery={target_battery:g}: training goes on)"
+    if stops_early:
+        assert len(transitions) == 1 and transitions[0] < budget
+        assert waited not in printed
+    else:
+        assert len(transitions) > 1 and transitions[-1] == budget
+        assert printed.count(waited) == len(transitions)
