@@ -5,9 +5,9 @@ env:
   goals: [[-10.0, 10.0, 3.0]]
   # The unit vector toward the goal beside eq. 1, as goal B and the other dense-reward tasks. With
   # eq. 1 alone the actor holds one command the whole flight and flips between passing the goal
-  # and reaching it: over 8 MJX seeds 7 of 8 final actors solved, and the seeds' periodic
-  # evaluations fell below 99% 39 times after their first solve; with the unit vector 8 of 8, and
-  # once, at the same battery (137.5 against 137.1; BENCHMARKS.md, "Findings").
+  # and reaching it: over MJX seeds 0-15, 14 of 16 final actors solved, and seeds 8-15's periodic
+  # evaluations fell below 99% 39 times after their first solve; with the unit vector 16 of 16,
+  # and once, at the same battery (seeds 8-15: 137.5 against 137.1; BENCHMARKS.md, "Findings").
   # env.observation=eq1 (or preset=paper) for the paper's.
   observation: direction
 # Networks of 2 x 64 and a small pre-tanh penalty on the actor: a third of 2 x 128's compute per
