@@ -217,12 +217,9 @@ def train_single(
                     loop.time_to_solve_s = active_s()
                     loop.first_solved_transitions = loop.transitions
                 stops = reaches_target(config.target_success, config.target_battery, summary)
-                # Say why a run at its target success goes on, rather than leave it to be guessed.
-                too_costly = (
-                    not stops
-                    and config.target_success > 0
-                    and summary["eval_success"] >= config.target_success
-                )
+                # At the target success but above the battery target (the same rule without its
+                # battery condition): say why the run goes on, rather than leave it to be guessed.
+                too_costly = not stops and reaches_target(config.target_success, 0.0, summary)
                 bar.write(
                     f"eval @ {loop.episodes} episodes: return {summary['eval_return']:.2f}, "
                     f"success {summary['eval_success']:.0%}, battery {summary['eval_battery']:.1f}"
