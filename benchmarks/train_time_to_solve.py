@@ -11,14 +11,18 @@ and, with `--warm`, once more on the cache the cold run filled ("warm": what a r
 Side by side, in the same call: `--baseline-commit REV` runs every configuration a second time
 on the code of git revision REV (exported with `git archive`, our previous default as a fixed
 reference), and `--l2f` times the step rate of Learning to Fly's simulator (the `l2f` package,
-benchmarks/l2f_step_rate.py) where it is installed. The closing table puts each of our times
-beside its baseline (medians over `--repeats`), and the L2F training time measured on this CPU
-as the external reference. With `--merge` today's results file keeps the rows of earlier calls
+benchmarks/l2f_step_rate.py) where it is installed; `--l2f-training SRC` builds Learning to Fly's
+own TD3 training from a checkout SRC (benchmarks/l2f_training.py, with MKL from `--l2f-mkl`) and
+runs it once per repeat, after that repeat's runs. The closing table puts each of our times
+beside its baseline and beside L2F's training measured in the call (medians over `--repeats`);
+without `--l2f-training` it quotes the L2F training time measured on 2026-12-15. With `--merge` today's results file keeps the rows of earlier calls
 that this one does not rerun (same overrides, cache, code and repeat; the L2F row).
 
     python -m benchmarks.train_time_to_solve --warm --runs "" "env.physics=rigid"
     python -m benchmarks.train_time_to_solve --warm --repeats 3 --baseline-commit 46fdd10 --l2f \
         --runs "env.physics=rigid" ""
+    python -m benchmarks.train_time_to_solve --repeats 3 --l2f-training ~/learning_to_fly \
+        --l2f-mkl ~/mklenv --runs "env.physics=rigid" ""
 """
 
 from __future__ import annotations
@@ -33,12 +37,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from benchmarks import record
+from benchmarks import l2f_training, record
 
-# The external reference (quoted, not measured here): L2F's own TD3 quadrotor training, 300k
-# steps with a fixed budget, timed on this project's 2-core CPU on 2026-12-15 (its 4.9 s C++
-# compile excluded); the paper (Eschmann et al., "Learning to Fly in Seconds", arXiv:2311.13081)
-# reports 18 s on a laptop.
+# The external reference quoted when `--l2f-training` is not given: L2F's own TD3 quadrotor
+# training, 300k steps with a fixed budget, timed on this project's 2-core Intel CPU on 2026-12-15
+# (its 4.9 s C++ compile excluded); the paper (Eschmann et al., "Learning to Fly in Seconds",
+# arXiv:2311.13081) reports 18 s on a laptop.
 L2F_TRAINING = (
     "L2F TD3, 300k steps: 40.6-41.6 s on this 2-core CPU (2026-12-15); 18 s on a laptop (its paper)"
 )
@@ -219,8 +223,23 @@ def main(argv: list[str] | None = None) -> list[dict]:
         action="store_true",
         help="time L2F's simulator step (the l2f package) in the same call, if installed",
     )
+    parser.add_argument(
+        "--l2f-training",
+        default="",
+        metavar="SRC",
+        help="build L2F's TD3 training from this learning-to-fly checkout and run it once per "
+        "repeat (benchmarks/l2f_training.py)",
+    )
+    parser.add_argument(
+        "--l2f-mkl",
+        default="",
+        metavar="PREFIX",
+        help="with --l2f-training: MKL's prefix (include/, lib/) for RLtools' matrix products",
+    )
     record.add_merge_option(parser)
     args, argv = record.parse_benchmark_args(parser, argv)
+    if args.l2f_mkl and not args.l2f_training:
+        parser.error("--l2f-mkl needs --l2f-training")
     import jax  # after configure_xla (and only to name the devices: the runs are subprocesses)
 
     out_root = Path(args.out or tempfile.mkdtemp(prefix="time_to_solve_")).resolve()
@@ -229,11 +248,21 @@ def main(argv: list[str] | None = None) -> list[dict]:
     codes = [None]
     if args.baseline_commit:
         codes.append(export_revision(args.baseline_commit, out_root))
+    l2f_built = None
+    if args.l2f_training:
+        # Built before the runs (a failed build ends the call at once); its compile is in the row.
+        l2f_built = l2f_training.build(
+            Path(args.l2f_training), out_root / "l2f", Path(args.l2f_mkl) if args.l2f_mkl else None
+        )
     rows = []
     for repeat in range(args.repeats):
         for index, spec in enumerate(args.runs):
             for code in codes:
                 rows.extend(run_configuration(args, parser, out_root, index, spec, code, repeat))
+        if l2f_built is not None:
+            (l2f_row,) = l2f_training.measure(Path(args.l2f_training), out_root, built=l2f_built)
+            rows.append(dict(l2f_row, repeat=repeat))
+            print(json.dumps(rows[-1]), flush=True)
     if args.l2f:
         # Start-up time of this script: the simulator's bindings load only when asked for.
         from benchmarks.l2f_step_rate import measure_l2f
@@ -320,9 +349,10 @@ def print_side_by_side(rows: list[dict]) -> None:
         text = f"{median:.1f} ({wall:.1f})" if median is not None else f"not solved ({wall:.1f})"
         return f"{text}, solved {len(solved)}/{len(runs)}", median
 
+    l2f = _median([r["training_s"] for r in rows if r.get("reference") == "l2f_training"])
     print(
         "\nside by side (medians) | cache | ours: solve s (wall s) | baseline: solve s (wall s) "
-        "| ours/baseline"
+        "| ours/baseline | ours/L2F training"
     )
     for (overrides, cache, code), runs in groups.items():
         if code != "checkout":
@@ -337,8 +367,9 @@ def print_side_by_side(rows: list[dict]) -> None:
         )
         (ours_text, ours), (base_text, theirs) = summary(runs), summary(base)
         ratio = f"{ours / theirs:.2f}" if ours and theirs else "-"
+        to_l2f = f"{ours / l2f:.2f}" if ours and l2f else "-"
         label = (overrides or "(defaults)") + (f" (baseline {base[0]['code']})" if base else "")
-        print(f"{label} | {cache} | {ours_text} | {base_text} | {ratio}")
+        print(f"{label} | {cache} | {ours_text} | {base_text} | {ratio} | {to_l2f}")
     for r in rows:
         if r.get("reference") == "l2f":
             print(
@@ -347,7 +378,16 @@ def print_side_by_side(rows: list[dict]) -> None:
                 if "steps_per_s" in r
                 else f"L2F simulator: not timed ({r.get('error')})"
             )
-    print(f"external reference (quoted): {L2F_TRAINING}")
+    trainings = [r for r in rows if r.get("reference") == "l2f_training"]
+    if trainings:
+        times = ", ".join(f"{r['training_s']:.1f}" for r in trainings)
+        print(
+            f"L2F TD3 training (300k steps, {trainings[0]['backend']}), measured in this call: "
+            f"{times} s; median {l2f:.1f} s (its compile {trainings[0]['compile_s']:.1f} s, "
+            "not counted)"
+        )
+    else:
+        print(f"external reference (quoted): {L2F_TRAINING}")
 
 
 if __name__ == "__main__":
