@@ -180,10 +180,12 @@ def _train_time_to_solve(rows: list[dict]) -> list[str]:
     )
     work = ("tracing_s", "lowering_s", "xla_compile_s", "cache_load_s")
     table = []
-    # Rows of anything else (a reference timed in the same run, ...) get a plain table of their own.
-    others = [r for r in rows if "cache" not in r or "overrides" not in r]
+    # L2F's training (timed in the same call) has a table of its own, and the ratio of our median
+    # time to solve to its median; rows of anything else (the L2F simulator, ...) a plain table.
+    l2f = [r for r in rows if r.get("reference") == "l2f_training"]
+    others = [r for r in rows if ("cache" not in r or "overrides" not in r) and r not in l2f]
     for r in rows:
-        if r in others:
+        if r in others or r in l2f:
             continue
         name = f"`{r['overrides']}`" if r["overrides"] else "(defaults, MJX)"
         if r.get("code", "checkout") != "checkout":  # a baseline revision timed in the same run
@@ -212,24 +214,71 @@ def _train_time_to_solve(rows: list[dict]) -> list[str]:
                 " + ".join(_num(compile_work.get(k)) for k in work),
             ]
         )
+    return (
+        [
+            markdown_table(
+                [
+                    "run",
+                    "cache",
+                    "time to solve (s)",
+                    "process wall (s)",
+                    "startup + setup + 1st iteration + evals + checkpoints + training (s)",
+                    "transitions",
+                    "env steps/s",
+                    "updates/s",
+                    "final success (100 ep.)",
+                    "battery (/ straight line)",
+                    "compile work: tracing + lowering + XLA + cache loads (s)",
+                ],
+                table,
+            )
+        ]
+        + (_l2f_training(rows, l2f) if l2f else [])
+        + (plain_table(others) if others else [])
+    )
+
+
+def _median(values: list[float]) -> float:
+    values = sorted(values)
+    return values[len(values) // 2]
+
+
+def _l2f_training(rows: list[dict], l2f: list[dict]) -> list[str]:
+    """L2F's training runs of the call, and each of our configurations' median time to solve
+    (this checkout's code, cold cache) over L2F's median training time."""
+    first = l2f[0]
+    text = (
+        f"Learning to Fly's own TD3 training in the same call (300k steps, fixed budget; "
+        f"learning-to-fly `{(first.get('l2f_commit') or '?')[:7]}`, RLtools "
+        f"`{(first.get('rl_tools_commit') or '?')[:7]}`, {first['backend']}, "
+        f"{first.get('compiler')}, `{first.get('flags')}`; its compile "
+        f"{_num(first['compile_s'])} s, not counted):"
+    )
+    table = [[r["repeat"], _num(r["training_s"]), _num(r["process_wall_s"])] for r in l2f]
+    reference = _median([r["training_s"] for r in l2f])
+    ratios = []
+    for overrides in dict.fromkeys(r["overrides"] for r in rows if "overrides" in r):
+        solved = [
+            r["time_to_solve_s"]
+            for r in rows
+            if r.get("overrides") == overrides
+            and r.get("code", "checkout") == "checkout"
+            and r.get("cache") == "cold"
+            and r.get("status") == "solved"
+        ]
+        if solved:
+            name = f"`{overrides}`" if overrides else "(defaults, MJX)"
+            ratios.append(f"{name} {_num(_median(solved))} s, {_median(solved) / reference:.2f}")
+    closing = (
+        f"Median time to solve (cold) / L2F's median training ({_num(reference)} s): "
+        + "; ".join(ratios)
+        + "."
+    )
     return [
-        markdown_table(
-            [
-                "run",
-                "cache",
-                "time to solve (s)",
-                "process wall (s)",
-                "startup + setup + 1st iteration + evals + checkpoints + training (s)",
-                "transitions",
-                "env steps/s",
-                "updates/s",
-                "final success (100 ep.)",
-                "battery (/ straight line)",
-                "compile work: tracing + lowering + XLA + cache loads (s)",
-            ],
-            table,
-        )
-    ] + (plain_table(others) if others else [])
+        text,
+        markdown_table(["repeat", "training (s)", "process wall (s)"], table),
+        closing,
+    ]
 
 
 def _profile_iteration(rows: list[dict]) -> list[str]:

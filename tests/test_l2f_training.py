@@ -121,3 +121,25 @@ def test_time_to_solve_runs_l2f_once_per_repeat_and_prints_the_ratio(
 def test_mkl_without_the_training_is_refused(tmp_path):
     with pytest.raises(SystemExit):
         train_time_to_solve.main(["--l2f-mkl", str(tmp_path), "--out", str(tmp_path)])
+
+
+def test_the_table_puts_our_median_time_beside_l2f_median_training():
+    from benchmarks.renderers import RENDERERS
+
+    ours = [_solved_rows(None, None, None, 0, "env.physics=rigid", None, i)[0] for i in range(3)]
+    for row, seconds in zip(ours, (30.0, 20.0, 26.0), strict=True):
+        row["time_to_solve_s"] = seconds
+    ours.append(dict(ours[0], code="c75e072", time_to_solve_s=1.0))  # a baseline: not ours
+    l2f = [
+        dict(reference="l2f_training", repeat=i, training_s=t, process_wall_s=t, compile_s=8.0)
+        | dict(backend="mkl", l2f_commit="d07592d5", rl_tools_commit="3a612e29")
+        for i, t in enumerate((50.0, 60.0, 52.0))
+    ]
+    blocks = RENDERERS["train_time_to_solve"](ours + l2f)
+    assert blocks[-1] == (
+        "Median time to solve (cold) / L2F's median training (52.0 s): "
+        "`env.physics=rigid` 26.0 s, 0.50."
+    )
+    l2f_table = blocks[-2].splitlines()[2:]  # below the header and its rule
+    assert [line.split("|")[2].strip() for line in l2f_table] == ["50.0", "60.0", "52.0"]
+    assert "l2f_training" not in blocks[0]  # not a row of our runs' table

@@ -122,12 +122,12 @@ def train_single(
     first_block = True  # of this process (a resumed run compiles again)
     saves = LoopCheckpoints(run_dir, loop, active_s)
 
-    def log_evaluation(summary: dict[str, float]) -> None:
+    def log_evaluation(summary: dict[str, float], episodes: int, transitions: int) -> None:
         log.row(
             "test_curve",
             dict(
-                episodes=loop.episodes,
-                transitions=loop.transitions,
+                episodes=episodes,
+                transitions=transitions,
                 return_mean=summary["eval_return"],
                 success_rate=summary["eval_success"],
                 battery_used_mean=summary["eval_battery"],
@@ -140,6 +140,55 @@ def train_single(
         if total_iterations:
             return loop.iteration >= total_iterations
         return loop.episodes >= config.total_episodes
+
+    # Actors of the evaluation grid not evaluated yet. The evaluation compiles on the compile
+    # thread while the first blocks train; rather than wait for it, training goes on and the
+    # actors of the grid points it passed are evaluated, in order, once it is ready (a host copy
+    # of each: the next block donates the carry). Each evaluation's result is the same as at its
+    # grid point; only when the run learns it is later.
+    pending: list[_PendingEvaluation] = []
+
+    def evaluate_pending() -> bool:
+        """Evaluate the pending actors in order; True (the rest dropped) at one that stops."""
+        nonlocal last_evaluation
+        while pending:
+            actor = pending.pop(0)
+            eval_started = time.time()
+            summary = programs.evaluate_policy(actor.actor_params, eval_key)
+            last_evaluation = (actor.iteration, summary)
+            loop.eval_seconds += time.time() - eval_started
+            loop.evaluations += 1
+            log_evaluation(summary, actor.episodes, actor.transitions)
+            if improves(config.best_actor_by, summary, loop.best_evaluation()):
+                loop.best_return = summary["eval_return"]
+                loop.best_success = summary["eval_success"]
+                loop.best_battery = summary["eval_battery"]
+                saves.save_best_in_background(
+                    actor.iteration,
+                    actor.actor_params,
+                    dict(summary, episodes=actor.episodes, transitions=actor.transitions),
+                )
+            if loop.time_to_solve_s is None and summary["eval_success"] >= config.solved_success:
+                loop.time_to_solve_s = active_s()
+                loop.first_solved_transitions = actor.transitions
+            stops = reaches_target(config.target_success, config.target_battery, summary)
+            # At the target success but above the battery target (the same rule without its
+            # battery condition): say why the run goes on, rather than leave it to be guessed.
+            too_costly = not stops and reaches_target(config.target_success, 0.0, summary)
+            bar.write(
+                f"eval @ {actor.episodes} episodes: return {summary['eval_return']:.2f}, "
+                f"success {summary['eval_success']:.0%}, battery {summary['eval_battery']:.1f}"
+                + (
+                    f" (above target_battery={config.target_battery:g}: training goes on)"
+                    if too_costly
+                    else ""
+                ),
+                file=sys.stdout,
+            )
+            if stops:
+                pending.clear()
+                return True
+        return False
 
     try:
         while not budget_spent():
@@ -196,47 +245,26 @@ def train_single(
             if (
                 loop.iteration % eval_interval == 0 or budget_spent()
             ):  # the grid, and the last actor
-                eval_started = time.time()
-                summary = programs.evaluate_policy(carry.learner.actor_params, eval_key)
-                last_evaluation = (loop.iteration, summary)
-                loop.eval_seconds += time.time() - eval_started
-                loop.evaluations += 1
-                log_evaluation(summary)
-                if improves(config.best_actor_by, summary, loop.best_evaluation()):
-                    loop.best_return = summary["eval_return"]
-                    loop.best_success = summary["eval_success"]
-                    loop.best_battery = summary["eval_battery"]
-                    saves.save_best_in_background(
-                        carry.learner.actor_params,
-                        dict(summary, episodes=loop.episodes, transitions=loop.transitions),
+                pending.append(
+                    _PendingEvaluation(
+                        loop.iteration,
+                        loop.episodes,
+                        loop.transitions,
+                        jax.device_get(carry.learner.actor_params),
                     )
-                if (
-                    loop.time_to_solve_s is None
-                    and summary["eval_success"] >= config.solved_success
-                ):
-                    loop.time_to_solve_s = active_s()
-                    loop.first_solved_transitions = loop.transitions
-                stops = reaches_target(config.target_success, config.target_battery, summary)
-                # At the target success but above the battery target (the same rule without its
-                # battery condition): say why the run goes on, rather than leave it to be guessed.
-                too_costly = not stops and reaches_target(config.target_success, 0.0, summary)
-                bar.write(
-                    f"eval @ {loop.episodes} episodes: return {summary['eval_return']:.2f}, "
-                    f"success {summary['eval_success']:.0%}, battery {summary['eval_battery']:.1f}"
-                    + (
-                        f" (above target_battery={config.target_battery:g}: training goes on)"
-                        if too_costly
-                        else ""
-                    ),
-                    file=sys.stdout,
                 )
-                if stops:
-                    status = "solved"
-                    break
-            if (
+            checkpoint_due = (
                 loop.iteration % config.checkpoint_every_iterations == 0
                 or time.time() - saves.last_save >= config.checkpoint_every_seconds
-            ):
+            )
+            # Waited for at the budget's end, before a checkpoint (the saved state then holds
+            # every evaluation up to it) and before an interrupted run stops.
+            must_evaluate = budget_spent() or checkpoint_due or stop.signal is not None
+            if pending and (must_evaluate or programs.evaluation_compiled()):
+                if evaluate_pending():
+                    status = "solved"
+                    break
+            if checkpoint_due:
                 saves.save_latest(carry)
             if stop.signal is not None:
                 status = "interrupted"
@@ -263,7 +291,7 @@ def train_single(
         summary = programs.evaluate_policy(carry.learner.actor_params, eval_key)
         last_evaluation = (loop.iteration, summary)
         loop.evaluations += 1
-        log_evaluation(summary)
+        log_evaluation(summary, loop.episodes, loop.transitions)
         checkpoint.save_best(
             run_dir,
             loop.iteration,
@@ -290,6 +318,17 @@ def train_single(
     return dict(
         state, **rates, compile_work_s=dict(compile_work), status=status, signal=stop.signal
     )
+
+
+@dataclasses.dataclass(frozen=True)
+class _PendingEvaluation:
+    """An actor of the evaluation grid waiting for the evaluation's compile: where it was taken
+    (iteration, episodes, transitions) and its parameters, on the host."""
+
+    iteration: int
+    episodes: int
+    transitions: int
+    actor_params: Any
 
 
 def _next_multiple(value: int, step: int) -> int:

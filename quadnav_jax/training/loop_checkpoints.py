@@ -34,14 +34,12 @@ class LoopCheckpoints:
         self._writer = concurrent.futures.ThreadPoolExecutor(1)
         self._pending: list[concurrent.futures.Future] = []
 
-    def save_best_in_background(self, actor_params: Any, info: dict) -> None:
-        """Queue the best actor's checkpoint at the loop's current iteration."""
+    def save_best_in_background(self, iteration: int, actor_params: Any, info: dict) -> None:
+        """Queue the checkpoint of the best actor, the one of iteration `iteration`."""
         # A host copy of its own: the next block donates the carry's buffers.
         params = jax.tree_util.tree_map(lambda x: np.array(x, copy=True), actor_params)
         self._pending.append(
-            self._writer.submit(
-                checkpoint.save_best, self.run_dir, self.loop.iteration, params, info
-            )
+            self._writer.submit(checkpoint.save_best, self.run_dir, iteration, params, info)
         )
 
     def wait_for_best_writes(self) -> None:

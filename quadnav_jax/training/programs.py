@@ -167,6 +167,10 @@ class RunPrograms:
         self._compiled["block"].result()
         return self.block(carry, np.int32(count))
 
+    def evaluation_compiled(self) -> bool:
+        """Whether the periodic evaluation's compile has finished (its call would not wait)."""
+        return self._compiled["evaluate"].done()
+
     def evaluate_policy(self, actor_params: Any, eval_key: jax.Array) -> dict[str, float]:
         """The frozen policy on the periodic evaluation episodes."""
         summary = self._call("evaluate", self.evaluate, actor_params, eval_key)
