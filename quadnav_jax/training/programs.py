@@ -101,8 +101,8 @@ class RunPrograms:
         # the GIL): start-up then costs about the longest compile, not the sum. With few cores
         # the compiles slow each other down, so at most one thread per two cores; they are
         # queued in the order they are needed, so with one thread the evaluation compiles while
-        # the first blocks train (it is needed only at the first evaluation). Each call first
-        # awaits its compile. The block's AOT compile fills jit's cache. With rigid physics on
+        # the first blocks train (the driver evaluates the grid's first actors once it is ready:
+        # `evaluation_compiled`). Each call first awaits its compile. The block's AOT compile fills jit's cache. With rigid physics on
         # one device, init (run once) compiles with runtime.fast_compile_options (none once the
         # entry point unrolled the Threefry hash; bit-identical results, tested for rigid
         # physics only), and init and the evaluation run through their executables. The
