@@ -12,6 +12,7 @@ import json
 import jax
 import numpy as np
 import pytest
+from small_run import TINY_RUN
 
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.training import checkpoint
@@ -21,12 +22,7 @@ from quadnav_jax.training.programs import RunPrograms
 # preset=tiny on the rigid backend: 320 transitions, an evaluation every 8 expected episodes (4 in
 # all with the end's), no latest checkpoint before the end (nothing forces an early wait).
 RUN = [
-    "experiment=goalA",
-    "preset=tiny",
-    "env.physics=rigid",
-    "final_eval_episodes=2",
-    "progress_bar=false",
-    "compilation_cache_dir=",
+    *TINY_RUN,
     "total_env_steps=320",
     "eval_every_episodes=8",
     "checkpoint_every_iterations=1000",

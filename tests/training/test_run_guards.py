@@ -14,22 +14,13 @@ import re
 import jax
 import numpy as np
 import pytest
+from small_run import TINY_RUN as TINY
 
 from quadnav_jax.cli import compose_run_config
 from quadnav_jax.training import checkpoint, run_log
 from quadnav_jax.training.driver import train_single
 from quadnav_jax.training.guard import NonFiniteError
 from quadnav_jax.training.loop import make_train_fns
-
-# The smoke budget of preset=tiny (quadnav_jax/experiments/preset/tiny.yaml).
-TINY = [
-    "experiment=goalA",
-    "preset=tiny",
-    "env.physics=rigid",
-    "final_eval_episodes=2",
-    "progress_bar=false",
-    "compilation_cache_dir=",
-]
 
 
 def test_diverging_critic_stops_with_the_iteration_and_keeps_the_good_checkpoint(tmp_path):
