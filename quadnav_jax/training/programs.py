@@ -102,13 +102,13 @@ class RunPrograms:
         # the compiles slow each other down, so at most one thread per two cores; they are
         # queued in the order they are needed, so with one thread the evaluation compiles while
         # the first blocks train (the driver evaluates the grid's first actors once it is ready:
-        # `evaluation_compiled`). Each call first awaits its compile. The block's AOT compile fills jit's cache. With rigid physics on
-        # one device, init (run once) compiles with runtime.fast_compile_options (none once the
-        # entry point unrolled the Threefry hash; bit-identical results, tested for rigid
-        # physics only), and init and the evaluation run through their executables. The
-        # evaluation keeps XLA's default options: with the fast ones a trained actor's returns
-        # differ in their last bit. Elsewhere the AOT compiles fill jit's cache and the jitted
-        # calls reuse them.
+        # `evaluation_compiled`). Each call first awaits its compile. The block's AOT compile
+        # fills jit's cache. With rigid physics on one device, init (run once) compiles with
+        # runtime.fast_compile_options (none once the entry point unrolled the Threefry hash;
+        # bit-identical results, tested for rigid physics only), and init and the evaluation
+        # run through their executables. The evaluation keeps XLA's default options: with the
+        # fast ones a trained actor's returns differ in their last bit. Elsewhere the AOT
+        # compiles fill jit's cache and the jitted calls reuse them.
         cores = (
             len(os.sched_getaffinity(0))
             if hasattr(os, "sched_getaffinity")
