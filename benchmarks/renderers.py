@@ -6,6 +6,7 @@ one gets `plain_table`. No JAX: these read JSON rows only.
 
 from __future__ import annotations
 
+import statistics
 from collections.abc import Callable
 
 from benchmarks.formatting import format_rate, markdown_table
@@ -238,11 +239,6 @@ def _train_time_to_solve(rows: list[dict]) -> list[str]:
     )
 
 
-def _median(values: list[float]) -> float:
-    values = sorted(values)
-    return values[len(values) // 2]
-
-
 def _l2f_training(rows: list[dict], l2f: list[dict]) -> list[str]:
     """L2F's training runs of the call, and each of our configurations' median time to solve
     (this checkout's code, cold cache) over L2F's median training time."""
@@ -255,7 +251,7 @@ def _l2f_training(rows: list[dict], l2f: list[dict]) -> list[str]:
         f"{_num(first['compile_s'])} s, not counted):"
     )
     table = [[r["repeat"], _num(r["training_s"]), _num(r["process_wall_s"])] for r in l2f]
-    reference = _median([r["training_s"] for r in l2f])
+    reference = statistics.median_high([r["training_s"] for r in l2f])
     ratios = []
     for overrides in dict.fromkeys(r["overrides"] for r in rows if "overrides" in r):
         solved = [
@@ -268,7 +264,9 @@ def _l2f_training(rows: list[dict], l2f: list[dict]) -> list[str]:
         ]
         if solved:
             name = f"`{overrides}`" if overrides else "(defaults, MJX)"
-            ratios.append(f"{name} {_num(_median(solved))} s, {_median(solved) / reference:.2f}")
+            ratios.append(
+                f"{name} {_num(statistics.median_high(solved))} s, {statistics.median_high(solved) / reference:.2f}"
+            )
     closing = (
         f"Median time to solve (cold) / L2F's median training ({_num(reference)} s): "
         + "; ".join(ratios)

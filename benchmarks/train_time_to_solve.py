@@ -31,6 +31,7 @@ import argparse
 import json
 import os
 import shlex
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -327,8 +328,8 @@ def _label(row: dict) -> str:
 
 
 def _median(values: list[float]) -> float | None:
-    values = sorted(values)
-    return values[len(values) // 2] if values else None
+    """The upper median (a value that was measured), None for no values."""
+    return statistics.median_high(values) if values else None
 
 
 def print_side_by_side(rows: list[dict]) -> None:
@@ -349,7 +350,8 @@ def print_side_by_side(rows: list[dict]) -> None:
         text = f"{median:.1f} ({wall:.1f})" if median is not None else f"not solved ({wall:.1f})"
         return f"{text}, solved {len(solved)}/{len(runs)}", median
 
-    l2f = _median([r["training_s"] for r in rows if r.get("reference") == "l2f_training"])
+    trainings = [r for r in rows if r.get("reference") == "l2f_training"]
+    l2f = _median([r["training_s"] for r in trainings])
     print(
         "\nside by side (medians) | cache | ours: solve s (wall s) | baseline: solve s (wall s) "
         "| ours/baseline | ours/L2F training"
@@ -378,7 +380,6 @@ def print_side_by_side(rows: list[dict]) -> None:
                 if "steps_per_s" in r
                 else f"L2F simulator: not timed ({r.get('error')})"
             )
-    trainings = [r for r in rows if r.get("reference") == "l2f_training"]
     if trainings:
         times = ", ".join(f"{r['training_s']:.1f}" for r in trainings)
         print(

@@ -16,6 +16,7 @@ from typing import Any
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from tqdm import tqdm
 
 from quadnav_jax.agents import Hyperparams
@@ -245,12 +246,14 @@ def train_single(
             if (
                 loop.iteration % eval_interval == 0 or budget_spent()
             ):  # the grid, and the last actor
+                # A host copy of its own (also what a best checkpoint writes): the next block
+                # donates the carry's buffers.
+                actor_params = jax.tree.map(
+                    lambda x: np.array(x, copy=True), carry.learner.actor_params
+                )
                 pending.append(
                     _PendingEvaluation(
-                        loop.iteration,
-                        loop.episodes,
-                        loop.transitions,
-                        jax.device_get(carry.learner.actor_params),
+                        loop.iteration, loop.episodes, loop.transitions, actor_params
                     )
                 )
             checkpoint_due = (

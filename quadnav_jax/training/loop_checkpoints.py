@@ -10,9 +10,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import jax
-import numpy as np
-
 from quadnav_jax.training import checkpoint
 
 
@@ -35,11 +32,11 @@ class LoopCheckpoints:
         self._pending: list[concurrent.futures.Future] = []
 
     def save_best_in_background(self, iteration: int, actor_params: Any, info: dict) -> None:
-        """Queue the checkpoint of the best actor, the one of iteration `iteration`."""
-        # A host copy of its own: the next block donates the carry's buffers.
-        params = jax.tree_util.tree_map(lambda x: np.array(x, copy=True), actor_params)
+        """Queue the checkpoint of the best actor, the one of iteration `iteration`;
+        `actor_params` are host arrays nothing writes to later (the driver's own copies: the
+        next block donates the carry's buffers)."""
         self._pending.append(
-            self._writer.submit(checkpoint.save_best, self.run_dir, iteration, params, info)
+            self._writer.submit(checkpoint.save_best, self.run_dir, iteration, actor_params, info)
         )
 
     def wait_for_best_writes(self) -> None:
