@@ -9,6 +9,7 @@ import json
 import shutil
 
 import pytest
+from markdown_tables import table_rows
 
 from benchmarks import l2f_training, train_time_to_solve
 
@@ -140,6 +141,6 @@ def test_the_table_puts_our_median_time_beside_l2f_median_training():
         "Median time to solve (cold) / L2F's median training (52.0 s): "
         "`env.physics=rigid` 26.0 s, 0.50."
     )
-    l2f_table = blocks[-2].splitlines()[2:]  # below the header and its rule
-    assert [line.split("|")[2].strip() for line in l2f_table] == ["50.0", "60.0", "52.0"]
+    l2f_table = table_rows(blocks[-2])[1:]  # below the header
+    assert [row[1] for row in l2f_table] == ["50.0", "60.0", "52.0"]
     assert "l2f_training" not in blocks[0]  # not a row of our runs' table

@@ -6,6 +6,7 @@ from importlib import resources
 
 import numpy as np
 import pytest
+from markdown_tables import table_dicts
 
 from benchmarks.seed_reliability import (
     actor_figures,
@@ -97,11 +98,8 @@ def test_evaluations_lost_after_solving_counts_each_later_miss():
 
 def _lost_column(row: dict) -> str:
     """The cell of the evaluations-lost column in the rendered table of one row."""
-    header, _, line = render_seed_reliability([row])[0].splitlines()
-    cells = lambda text: [c.strip() for c in text.strip().strip("|").split("|")]  # noqa: E731
-    return dict(zip(cells(header), cells(line)))[
-        "seed: periodic evaluations lost after its first solve"
-    ]
+    [cells] = table_dicts(render_seed_reliability([row])[0])
+    return cells["seed: periodic evaluations lost after its first solve"]
 
 
 def test_the_table_names_the_seeds_that_lost_a_solved_evaluation():

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from markdown_tables import table_rows
 
 from benchmarks import tables
 from benchmarks.seed_reliability import actor_figures
@@ -106,8 +107,7 @@ def _bootstrap(values, resamples=10_000, seed=0) -> tuple[float, float, float]:
 
 def _cells(markdown: str, first_cell: str) -> list[list[str]]:
     """The cells of the table rows of `markdown` whose first cell is `first_cell`."""
-    rows = [line.strip("|").split(" | ") for line in markdown.splitlines() if line.startswith("|")]
-    return [[cell.strip() for cell in row] for row in rows if row[0].strip() == first_cell]
+    return [row for row in table_rows(markdown) if row[0] == first_cell]
 
 
 def test_numbers_come_from_the_per_seed_lists(tmp_path):
