@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 import re
+import statistics
 import subprocess
 import time
 from pathlib import Path
@@ -98,13 +99,29 @@ def run(built: dict, timeout: float = 3600) -> dict:
     return dict(training_s=float(found.group(1)), process_wall_s=wall)
 
 
+REFERENCE = "l2f_training"
+"""The `reference` field of its rows, which the time-to-solve table tells from our runs by."""
+
+
+def training_rows(rows: list[dict]) -> list[dict]:
+    """The rows of L2F's training among `rows` (a time-to-solve call's, ours beside them)."""
+    return [r for r in rows if r.get("reference") == REFERENCE]
+
+
+def median_training_s(rows: list[dict]) -> float | None:
+    """The upper median (a time that was measured) of L2F's training among `rows`; None if no
+    training ran: what our median time to solve is divided by, in the printout and the table."""
+    times = [r["training_s"] for r in training_rows(rows)]
+    return statistics.median_high(times) if times else None
+
+
 def measure(
     source: Path, out: Path, mkl: Path | None = None, repeats: int = 1, built: dict | None = None
 ) -> list[dict]:
     """`repeats` rows of L2F's training on this machine (built once unless `built` is given)."""
     built = built or build(source, out, mkl)
     info = {k: v for k, v in built.items() if k != "binary"}
-    return [dict(reference="l2f_training", repeat=i, **info, **run(built)) for i in range(repeats)]
+    return [dict(reference=REFERENCE, repeat=i, **info, **run(built)) for i in range(repeats)]
 
 
 def main(argv: list[str] | None = None) -> list[dict]:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import statistics
 from collections.abc import Callable
 
+from benchmarks import l2f_training
 from benchmarks.formatting import format_rate, markdown_table
 from benchmarks.seed_reliability_table import render_seed_reliability
 
@@ -183,7 +184,7 @@ def _train_time_to_solve(rows: list[dict]) -> list[str]:
     table = []
     # L2F's training (timed in the same call) has a table of its own, and the ratio of our median
     # time to solve to its median; rows of anything else (the L2F simulator, ...) a plain table.
-    l2f = [r for r in rows if r.get("reference") == "l2f_training"]
+    l2f = l2f_training.training_rows(rows)
     others = [r for r in rows if ("cache" not in r or "overrides" not in r) and r not in l2f]
     for r in rows:
         if r in others or r in l2f:
@@ -251,7 +252,7 @@ def _l2f_training(rows: list[dict], l2f: list[dict]) -> list[str]:
         f"{_num(first['compile_s'])} s, not counted):"
     )
     table = [[r["repeat"], _num(r["training_s"]), _num(r["process_wall_s"])] for r in l2f]
-    reference = statistics.median_high([r["training_s"] for r in l2f])
+    reference = l2f_training.median_training_s(l2f)
     ratios = []
     for overrides in dict.fromkeys(r["overrides"] for r in rows if "overrides" in r):
         solved = [

@@ -350,8 +350,8 @@ def print_side_by_side(rows: list[dict]) -> None:
         text = f"{median:.1f} ({wall:.1f})" if median is not None else f"not solved ({wall:.1f})"
         return f"{text}, solved {len(solved)}/{len(runs)}", median
 
-    trainings = [r for r in rows if r.get("reference") == "l2f_training"]
-    l2f = _median([r["training_s"] for r in trainings])
+    trainings = l2f_training.training_rows(rows)
+    l2f = l2f_training.median_training_s(trainings)
     print(
         "\nside by side (medians) | cache | ours: solve s (wall s) | baseline: solve s (wall s) "
         "| ours/baseline | ours/L2F training"
