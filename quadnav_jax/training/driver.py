@@ -29,7 +29,12 @@ from quadnav_jax.training.loop import (
     split_seed_key,
 )
 from quadnav_jax.training.loop_checkpoints import LoopCheckpoints
-from quadnav_jax.training.programs import RunPrograms, compile_work, count_compile_work
+from quadnav_jax.training.programs import (
+    RunPrograms,
+    compile_after_due,
+    compile_work,
+    count_compile_work,
+)
 from quadnav_jax.training.selection import improves, reaches_target
 
 
@@ -142,6 +147,17 @@ def train_single(
             return loop.iteration >= total_iterations
         return loop.episodes >= config.total_episodes
 
+    def start_compile_after_if_due() -> None:
+        """Queue the final comparison's compile once `compile_after_due` (a pool that defers it:
+        with few cores it would take the training blocks' cores before the run has solved)."""
+        spent = (
+            loop.iteration / total_iterations
+            if total_iterations
+            else loop.episodes / config.total_episodes
+        )
+        if compile_after_due(loop.time_to_solve_s is not None, spent):
+            programs.start_compile_after()
+
     # Actors of the evaluation grid not evaluated yet. The evaluation compiles on the compile
     # thread while the first blocks train; rather than wait for it, training goes on and the
     # actors of the grid points it passed are evaluated, in order, once it is ready (a host copy
@@ -172,6 +188,7 @@ def train_single(
             if loop.time_to_solve_s is None and summary["eval_success"] >= config.solved_success:
                 loop.time_to_solve_s = active_s()
                 loop.first_solved_transitions = actor.transitions
+                start_compile_after_if_due()
             stops = reaches_target(config.target_success, config.target_battery, summary)
             # At the target success but above the battery target (the same rule without its
             # battery condition): say why the run goes on, rather than leave it to be guessed.
@@ -191,6 +208,7 @@ def train_single(
                 return True
         return False
 
+    start_compile_after_if_due()  # a resumed run may be past it already
     try:
         while not budget_spent():
             # A block runs to the next evaluation, checkpoint or budget end (one program for any
@@ -227,6 +245,7 @@ def train_single(
             loop.successes += int(totals["successes"])
             loop.recent_episodes.append(finished)
             loop.recent_successes.append(int(totals["successes"]))
+            start_compile_after_if_due()
             row = run_log.metrics_row(
                 loop,
                 totals,

@@ -63,6 +63,14 @@ def with_finiteness_check(run_iterations: Callable) -> Callable:
     return checked_block
 
 
+def compile_after_due(solved: bool, budget_spent: float) -> bool:
+    """Whether a run whose pool defers `compile_after` should start it now: once the run has
+    solved (what follows is the battery target or the budget's end, minutes on such a machine,
+    and the time to solve no longer depends on the cores training gets), or once half its
+    budget is spent (a run that has not solved then still has it compiled before its end)."""
+    return solved or budget_spent >= 0.5
+
+
 def _at_lowest_priority(job: Callable[[], Any]) -> Any:
     """`job()` with the calling thread at nice 19 (Linux: a thread's own priority; elsewhere, or
     where not permitted, at the priority it has). The thread stays there: only the compile pool's
@@ -79,7 +87,9 @@ class RunPrograms:
     """A one-seed run's jitted programs, their compiles started on threads at construction:
     init (not compiled on resume), the checked block of iterations (on the run's devices, with
     `place` putting a carry there) and the periodic evaluation of the frozen policy; then the
-    caller's `compile_after` job (the final comparison's compile), while the blocks train."""
+    caller's `compile_after` job (the final comparison's compile), while the blocks train: at
+    once where the compile pool has threads to spare, else once the driver calls
+    `start_compile_after` (`compile_after_due`)."""
 
     def __init__(
         self,
@@ -114,7 +124,8 @@ class RunPrograms:
             if hasattr(os, "sched_getaffinity")
             else os.cpu_count() or 1
         )
-        compiling = concurrent.futures.ThreadPoolExecutor(min(3, max(1, cores // 2)))
+        threads = min(3, max(1, cores // 2))
+        compiling = concurrent.futures.ThreadPoolExecutor(threads)
         self.single_device = jax.device_count() == 1
         fast = self.single_device and config.env.physics == "rigid"
         quick = (fast_compile_options(jax.default_backend()) or None) if fast else None
@@ -139,19 +150,35 @@ class RunPrograms:
         compiling.submit(checkpoint.orbax_checkpoint)  # imported before the first save needs it
         # Last in the queue: what follows training (the final comparison), compiled while the
         # blocks train, so that it is ready when training ends; at the lowest CPU priority, so
-        # that it takes only what the blocks leave idle.
-        self._after = (
-            compiling.submit(_at_lowest_priority, compile_after)
-            if compile_after is not None
-            else None
-        )
-        compiling.shutdown(wait=False)
+        # that it takes only what the blocks leave idle. Only the calling thread's priority can
+        # be lowered, not that of XLA's compile workers: with one compile thread (two cores or
+        # fewer) the job took 1.3 of 2 cores from a rigid run's training (per-thread CPU times,
+        # 2-core AMD EPYC, 2026-12-17), so there it waits for `start_compile_after`.
+        self._compiling = compiling
+        self._compile_after = compile_after
+        self._after: concurrent.futures.Future | None = None
+        self.defers_compile_after = threads == 1
+        if compile_after is None or not self.defers_compile_after:
+            self.start_compile_after()
+
+    def start_compile_after(self) -> None:
+        """Queue the `compile_after` job on the compile thread (once; it follows whatever compile
+        is still queued) and let the thread end after it."""
+        if self._compiling is None:
+            return
+        if self._compile_after is not None:
+            self._after = self._compiling.submit(_at_lowest_priority, self._compile_after)
+        self._compiling.shutdown(wait=False)
+        self._compiling = None
 
     def cancel_compile_after(self) -> None:
         """Drop the `compile_after` job if it has not started (an interrupted run exits without
         waiting for a compile it will not use; one under way is waited for at exit)."""
         if self._after is not None:
             self._after.cancel()
+        elif self._compiling is not None:  # never queued
+            self._compile_after = None
+            self.start_compile_after()
 
     def _call(self, name: str, jitted: Any, *args: Any) -> Any:
         """Program `name` on `args`: its compile awaited (normally long done), not redone."""
