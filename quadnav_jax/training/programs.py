@@ -151,14 +151,13 @@ class RunPrograms:
         # Last in the queue: what follows training (the final comparison), compiled while the
         # blocks train, so that it is ready when training ends; at the lowest CPU priority, so
         # that it takes only what the blocks leave idle. Only the calling thread's priority can
-        # be lowered, not that of XLA's compile workers: with one compile thread (two cores or
-        # fewer) the job took 1.3 of 2 cores from a rigid run's training (per-thread CPU times,
-        # 2-core AMD EPYC, 2026-12-17), so there it waits for `start_compile_after`.
+        # be lowered, not that of XLA's compile workers, which took most of a 2-core machine
+        # from the blocks (BENCHMARKS.md, "The final comparison's compile waits on two cores"):
+        # with one compile thread the job waits for `start_compile_after`.
         self._compiling = compiling
         self._compile_after = compile_after
         self._after: concurrent.futures.Future | None = None
-        self.defers_compile_after = threads == 1
-        if compile_after is None or not self.defers_compile_after:
+        if compile_after is None or threads > 1:
             self.start_compile_after()
 
     def start_compile_after(self) -> None:
