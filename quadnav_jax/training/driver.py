@@ -141,21 +141,20 @@ def train_single(
             ),
         )
 
+    def budget_fraction() -> float:
+        """The fraction of the transition (or episode) budget used so far."""
+        if total_iterations:
+            return loop.iteration / total_iterations
+        return loop.episodes / config.total_episodes
+
     def budget_spent() -> bool:
         """Whether the transition (or episode) budget is used up."""
-        if total_iterations:
-            return loop.iteration >= total_iterations
-        return loop.episodes >= config.total_episodes
+        return budget_fraction() >= 1.0
 
     def start_compile_after_if_due() -> None:
         """Queue the final comparison's compile once `compile_after_due` (a pool that defers it:
         with few cores it would take the training blocks' cores before the run has solved)."""
-        spent = (
-            loop.iteration / total_iterations
-            if total_iterations
-            else loop.episodes / config.total_episodes
-        )
-        if compile_after_due(loop.time_to_solve_s is not None, spent):
+        if compile_after_due(loop.time_to_solve_s is not None, budget_fraction()):
             programs.start_compile_after()
 
     # Actors of the evaluation grid not evaluated yet. The evaluation compiles on the compile
