@@ -265,9 +265,8 @@ def _l2f_training(rows: list[dict], l2f: list[dict]) -> list[str]:
         ]
         if solved:
             name = f"`{overrides}`" if overrides else "(defaults, MJX)"
-            ratios.append(
-                f"{name} {_num(statistics.median_high(solved))} s, {statistics.median_high(solved) / reference:.2f}"
-            )
+            median = statistics.median_high(solved)
+            ratios.append(f"{name} {_num(median)} s, {median / reference:.2f}")
     closing = (
         f"Median time to solve (cold) / L2F's median training ({_num(reference)} s): "
         + "; ".join(ratios)
